@@ -196,3 +196,19 @@ def test_the_c_engine_flies_the_dfs_moves_and_a_small_arena_stalls_the_drone() -
 def test_the_onboard_arena_is_validated() -> None:
     with pytest.raises(ModelError, match="onboard_arena_bytes"):
         ScenarioSpec(onboard_arena_bytes=8)
+
+
+def test_a_follower_at_the_speed_limit_keeps_its_distance() -> None:
+    """A run of the study (kinematic, PID) where drone 6 followed drone 9 south at the
+    speed limit: the filter counted on an acceleration the plant clips away and the
+    pair closed to a ratio of 0.983. Reasoning with the realized accelerations keeps
+    it at the filter's margin."""
+    spec = ScenarioSpec(
+        losses=(LossSpec((1, 2), 2, 5.8, 6), LossSpec((1, 6, 11), 6, 6.2, 9)),
+        drones=10,
+        max_time_s=60.0,
+        **FAST,
+    )
+    run = simulate(spec)
+    assert run.separation_violations == 0
+    assert run.min_separation_ratio is not None and run.min_separation_ratio >= 1.0

@@ -177,3 +177,21 @@ def test_bad_parameters() -> None:
         SafetyFilter(2, lower=1.0, upper=-1.0)
     with pytest.raises(ModelError, match="conic plugin"):
         SafetyFilter(2, solver="nope")
+
+
+def test_a_per_step_box_replaces_the_filters_own() -> None:
+    """The step's box (what keeps a velocity inside its speed limit) binds the QP: a
+    leader that may not speed up forces the follower to brake instead."""
+    filt = SafetyFilter(2, lower=LO, upper=HI)
+    p = np.array([[0.0, 0.0, 1.0], [0.0, 0.16, 1.0]])  # 1 ahead of 0 along +y
+    v = np.array([[0.0, 0.6, 0.0], [0.0, 0.6, 0.0]])
+    u = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0]])  # the follower accelerates
+    free = filt.filter(p, v, u)
+    hi = np.tile(HI, (2, 1)).astype(float)
+    hi[1, 1] = 0.0  # the leader is at its speed limit
+    held = filt.filter(p, v, u, lower=np.tile(LO, (2, 1)), upper=hi)
+    assert held.solved and held.success
+    assert held.commands[1, 1] <= 1e-9
+    assert held.commands[0, 1] < free.commands[0, 1] - 0.1
+    with pytest.raises(ModelError, match="lower bound is above"):
+        filt.filter(p, v, u, lower=hi + 1.0, upper=hi)

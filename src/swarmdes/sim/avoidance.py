@@ -15,6 +15,14 @@ sensing instant:
 
 Where the pair constraints and the half-spaces cannot both hold, the half-spaces win
 (the pair constraints have slack): the drone waits at the border instead.
+
+The filter reasons with the accelerations the plant will realize. Each step's command
+box is narrowed to what keeps every velocity inside the controller's speed box over
+one control period (``(±v_max - v) / dt``); on a plant that clips the speed itself
+(the kinematic one) the nominal commands are also checked as clipped. Without this a
+drone flying at its speed limit counts, for the filter, on an acceleration it cannot
+have: a drone following it at the same limit then closes in (a breach to 0.98 of the
+ellipsoid was found so, docs/multi.md).
 """
 
 from __future__ import annotations
@@ -71,6 +79,9 @@ class Avoidance:
         self._h0 = (1.0 + self.filter.margin) ** 2
         self._lo = np.tile(np.asarray(controller.accel_lower, float), (n, 1))
         self._hi = np.tile(np.asarray(controller.accel_upper, float), (n, 1))
+        self._v_max = np.tile(np.asarray(controller.speed_limit, float), (n, 1))
+        self._period = float(controller.dt)
+        self._clips_speed = bool(run.backend.clips_speed)
         self._hs_drone = np.zeros(0, dtype=int)
         self._hs_normal = np.zeros((0, 3))
         self._hs_offset = np.zeros(0)
@@ -169,11 +180,23 @@ class Avoidance:
 
     # -- the filter ----------------------------------------------------------------------
 
+    def command_box(self, v: Any) -> tuple[Any, Any]:
+        """This step's ``(lower, upper)`` accelerations (N, 3): the controller's box,
+        narrowed so that one control period at that acceleration keeps every velocity
+        inside the speed box (a velocity already outside it may only come back)."""
+        t = self._period
+        lo = np.minimum(np.maximum((-self._v_max - v) / t, self._lo), self._hi)
+        hi = np.maximum(np.minimum((self._v_max - v) / t, self._hi), self._lo)
+        return lo, hi
+
     def __call__(self, t: float, states: SwarmState, acceleration: NDArray[np.float64]) -> Any:
         self.checks += 1
-        if self.nominal_is_safe(states.positions, states.velocities, acceleration):
+        p, v = states.positions, states.velocities
+        lo, hi = self.command_box(v)
+        realized = np.minimum(np.maximum(acceleration, lo), hi) if self._clips_speed else acceleration
+        if self.nominal_is_safe(p, v, realized):
             return acceleration
-        res = self.filter.filter(states.positions, states.velocities, acceleration, self.halfspaces)
+        res = self.filter.filter(p, v, acceleration, self.halfspaces, lower=lo, upper=hi)
         if res.solved:
             self.waits += 1
         return res.commands

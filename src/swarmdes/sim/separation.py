@@ -278,22 +278,30 @@ class SafetyFilter:
         velocities: ArrayLike,
         nominal: ArrayLike,
         halfspaces: Sequence[Halfspace] = (),
+        lower: ArrayLike | None = None,
+        upper: ArrayLike | None = None,
     ) -> FilterResult:
         """Safe commands (N, 3) closest to ``nominal`` for drones at ``positions`` with
-        ``velocities`` (both (N, 3); velocities are ignored for velocity dynamics)."""
+        ``velocities`` (both (N, 3); velocities are ignored for velocity dynamics).
+
+        ``lower``/``upper`` (N, 3) replace the command box for this step only (the
+        caller's state-dependent box, e.g. what keeps each velocity inside its speed
+        limit); each must lie inside the filter's own box."""
         n = self.n_drones
         p = np.asarray(positions, dtype=float).reshape(n, 3)
         v = np.asarray(velocities, dtype=float).reshape(n, 3)
         u_nom = np.asarray(nominal, dtype=float).reshape(n, 3)
+        lo = self._lo if lower is None else np.asarray(lower, dtype=float).reshape(n, 3)
+        hi = self._hi if upper is None else np.asarray(upper, dtype=float).reshape(n, 3)
+        if np.any(lo > hi):
+            raise ModelError("safety filter: this step's lower bound is above its upper bound")
         grad, lb, hs = self._rows(p, v, halfspaces)
         i_idx = [i for i, _ in self._pairs]
         j_idx = [j for _, j in self._pairs]
         pair_val = np.einsum("pk,pk->p", grad, u_nom[i_idx] - u_nom[j_idx]) if self._pairs else lb
         hs_drones = hs[:, 0].astype(int)
         hs_val = -np.einsum("kd,kd->k", hs[:, 1:4], u_nom[hs_drones]) if len(hs) else hs[:, 4]
-        inside = np.all(u_nom >= self._lo - self.tolerance) and np.all(
-            u_nom <= self._hi + self.tolerance
-        )
+        inside = np.all(u_nom >= lo - self.tolerance) and np.all(u_nom <= hi + self.tolerance)
         if (
             inside
             and np.all(pair_val >= lb - self.tolerance)
@@ -310,8 +318,8 @@ class SafetyFilter:
         a_dm = ca.DM(sp, vals[order])
         big = 1e20
         lba = np.r_[lb, hs[:, 4]]
-        lbx = np.r_[np.maximum(self._lo.ravel(), -big), np.zeros(m)]
-        ubx = np.r_[np.minimum(self._hi.ravel(), big), np.full(m, big)]
+        lbx = np.r_[np.maximum(lo.ravel(), -big), np.zeros(m)]
+        ubx = np.r_[np.minimum(hi.ravel(), big), np.full(m, big)]
         start = time.perf_counter()
         res = conic(
             h=hess,

@@ -95,6 +95,10 @@ class Backend(ABC):
     name: ClassVar[str] = "backend"
     #: The controller output the plant consumes.
     command: ClassVar[Output] = "acceleration"
+    #: Whether the plant itself holds every velocity inside the controller's speed box
+    #: (so an acceleration pushing past it is not realized: the safety filter must
+    #: reason with the realized one, sim.avoidance).
+    clips_speed: ClassVar[bool] = False
     #: The aerodynamic effects the plant models (None: none; set before __init__ runs
     #: by a plant that has them, so the MPC can predict with them).
     effects: Effects | None = None

@@ -40,6 +40,7 @@ class KinematicBackend(Backend):
 
     name = "kinematic"
     command = "acceleration"
+    clips_speed = True
 
     def __init__(
         self,
