@@ -193,7 +193,9 @@ class Avoidance:
         self.checks += 1
         p, v = states.positions, states.velocities
         lo, hi = self.command_box(v)
-        realized = np.minimum(np.maximum(acceleration, lo), hi) if self._clips_speed else acceleration
+        realized = acceleration
+        if self._clips_speed:
+            realized = np.minimum(np.maximum(acceleration, lo), hi)
         if self.nominal_is_safe(p, v, realized):
             return acceleration
         res = self.filter.filter(p, v, acceleration, self.halfspaces, lower=lo, upper=hi)
