@@ -36,6 +36,26 @@ def test_huge_integers_are_format_errors(tmp_path: Path) -> None:
         read_json(tmp_path / "a.json")
 
 
+def test_every_toml_file_is_read_through_the_one_strict_reader(tmp_path: Path) -> None:
+    """A campaign file once had its own TOML reading, and a 5,000-digit integer there
+    ended in a ValueError traceback: now there is one TOML entry, and a test keeps it
+    so."""
+    from swarmdes.experiments.campaign import load_campaign
+
+    (tmp_path / "c.toml").write_text(f'[campaign]\nname = "x"\nseed = {HUGE}\n', "utf-8")
+    with pytest.raises(FormatError, match=r"c\.toml.*4300 digits"):
+        load_campaign(tmp_path / "c.toml")
+    (tmp_path / "d.toml").write_text('[campaign]\nname = "x"\nseed = 1\nseed = 2\n', "utf-8")
+    with pytest.raises(FormatError) as err:
+        load_campaign(tmp_path / "d.toml")
+    assert str(err.value).startswith(f"{tmp_path / 'd.toml'}:4: malformed TOML")
+    src = Path(__file__).resolve().parents[2] / "src" / "swarmdes"
+    users = sorted(
+        str(f.relative_to(src)) for f in src.rglob("*.py") if "import tomllib" in f.read_text()
+    )
+    assert users == ["foundation/fileio.py"]
+
+
 @pytest.mark.parametrize("block", ["<!-- c -->", "<?pi x?>", "<!DOCTYPE x>"])
 def test_thousands_of_comments_before_the_root(block: str) -> None:
     a = parse_gen(block * 5000 + _EMPTY_GEN)

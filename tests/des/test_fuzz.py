@@ -32,6 +32,7 @@ from swarmdes.des.formats.limits import ReadLimits
 from swarmdes.des.formats.wmod import parse_wmod
 from swarmdes.foundation import strictjson
 from swarmdes.foundation.errors import SwarmdesError
+from swarmdes.foundation.fileio import parse_toml
 from swarmdes.mission.grid import parse_zone_list
 
 DEFAULT_EXAMPLES = 150
@@ -161,11 +162,18 @@ _PARSERS: dict[str, Callable[[str], Any]] = {
     "wmod": lambda t: parse_wmod(t, "f.wmod"),
     "zones": lambda t: parse_zone_list(t, "--estimate"),
     "strictjson": lambda t: strictjson.loads(t, "f.json"),
+    "toml": lambda t: parse_toml(t, "f.toml"),
 }
 _SEEDS["zones"] = "1, 2,6"
 _VOCAB["zones"] = [",", " ", ";", "+", "01", "٣", "_"]
 _SEEDS["strictjson"] = '{"a": 1, "b": [1, 2, {"c": null}]}'
 _VOCAB["strictjson"] = _VOCAB["json"]
+_SEEDS["toml"] = (
+    '[campaign]\nname = "c"\nseed = 1\n[base]\nmax_time_s = 60.0\n'
+    "[sweep]\nestimate = [[1, 2], [6, 7]]\ntrial = { a = 1 }\n"
+)
+_VOCAB["toml"] = ["[", "]", "[[", "]]", "=", '"', "'" * 3, ".", ",", "{", "}", "\n", "#"]
+_VOCAB["toml"] += ["1e999", "nan", "inf", "0x", "1" * 5000, "true", "1979-05-27", "\\u"]
 
 
 @st.composite

@@ -15,13 +15,13 @@ import os
 import socket
 import sys
 import time
-import tomllib
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
-from ..des.errors import FormatError, ModelError
+from ..des.errors import ModelError
+from ..foundation.fileio import read_toml
 from .campaign_spec import CampaignSpec
 from .estimates import SHAPES, generate_estimate
 from .executors import EXECUTORS, DaskExecutor, Finished, make_executor
@@ -74,20 +74,7 @@ def load_campaign(
     """Read and fully validate a campaign TOML file (it is expanded once, nothing runs);
     ``max_expand_seconds`` is the expansion's seconds budget (``None`` lifts it)."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as err:
-        raise FormatError(f"cannot read campaign: {err.strerror}", str(p)) from None
-    except UnicodeDecodeError as err:
-        raise FormatError(
-            f"cannot read campaign: invalid UTF-8 byte 0x{err.object[err.start]:02x}", str(p)
-        ) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise FormatError(f"malformed TOML: {err}", str(p)) from None
-    except RecursionError:
-        raise FormatError("malformed TOML: nested too deeply", str(p)) from None
+    data = read_toml(p, what="campaign")
     spec = CampaignSpec.from_dict(data, source=str(p), default_name=p.stem)
     expand(spec, max_seconds=max_expand_seconds)
     return spec

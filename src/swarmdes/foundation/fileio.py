@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import tempfile
 import tomllib
 from collections.abc import Callable
@@ -27,6 +28,7 @@ __all__ = [
     "read_text",
     "read_json",
     "read_toml",
+    "parse_toml",
     "read_table",
     "atomic_write",
     "atomic_write_text",
@@ -203,16 +205,28 @@ def read_json(path: PathLike, *, what: str = "") -> Any:
 def read_toml(path: PathLike, *, what: str = "") -> dict[str, Any]:
     """The TOML table in ``path``; every failure is a :class:`FormatError` naming the
     file and the line of a syntax error."""
-    text = _decode_utf8(path, what)
+    return parse_toml(_decode_utf8(path, what), str(path))
+
+
+def parse_toml(text: str, path: str | None = None) -> dict[str, Any]:
+    """The TOML table in ``text`` (read from ``path``, for messages); every failure is
+    a :class:`FormatError` naming the file and the line of a syntax error. The one
+    TOML entry of the package: every TOML file is read through it."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        line = getattr(err, "lineno", None)
-        raise FormatError(f"malformed TOML: {getattr(err, 'msg', err)}", str(path), line) from None
+        # Python 3.11's error has no lineno attribute (3.14 adds one): its message
+        # ends "(at line N, column M)".
+        msg = str(err)
+        found = re.search(r" \(at line (\d+), column \d+\)$", msg)
+        line = getattr(err, "lineno", None) or (int(found.group(1)) if found else None)
+        if found:
+            msg = msg[: found.start()]
+        raise FormatError(f"malformed TOML: {msg}", path, line) from None
     except RecursionError:
-        raise FormatError("malformed TOML: nested too deeply", str(path)) from None
+        raise FormatError("malformed TOML: nested too deeply", path) from None
     except ValueError as err:  # e.g. an integer past CPython's 4,300-digit limit
-        raise FormatError(f"malformed TOML: {err}", str(path)) from None
+        raise FormatError(f"malformed TOML: {str(err).split(';')[0]}", path) from None
 
 
 def read_table(path: PathLike, *, what: str = "") -> dict[str, Any]:
