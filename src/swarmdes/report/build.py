@@ -317,7 +317,10 @@ def write_report(
             + ", ".join(f"{t:g}" for t in times)
             + " s, read as seconds since the run started: they fit this row of the "
             "paper, whose recovery time is 16.4 s (re-entry near 16 s, rejoin near 20 s). "
-            f"In this run the drone re-enters the OR {reentry} and rejoins {rejoin}.",
+            f"In this run the drone re-enters the OR {reentry} and rejoins {rejoin}: a "
+            "returning drone rejoins only a swarm that dwells in its sub-zone, not one "
+            "passing through (docs/simulation.md, why a returning drone does not rejoin "
+            "a moving swarm).",
         )
     else:
         doc.p("No run of trial 2 start 11 was found; the snapshot figure is omitted.")
