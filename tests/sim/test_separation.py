@@ -195,3 +195,39 @@ def test_a_per_step_box_replaces_the_filters_own() -> None:
     assert held.commands[0, 1] < free.commands[0, 1] - 0.1
     with pytest.raises(ModelError, match="lower bound is above"):
         filt.filter(p, v, u, lower=hi + 1.0, upper=hi)
+
+
+def test_the_compiled_feasibility_test_agrees_with_the_filters_own() -> None:
+    """The avoidance's compiled test (sim.avoidance_kernel) says "safe" exactly when
+    the filter, given the realized commands and the step's speed-limited box, skips
+    its QP."""
+    pytest.importorskip("numba")
+    from swarmdes.sim.avoidance_kernel import safe_kernel
+
+    kernel = safe_kernel()
+    if kernel is None:
+        pytest.skip("Numba disabled (SWARMDES_NUMBA=0)")
+    rng = np.random.default_rng(11)
+    n, period = 6, 1.0 / 240.0
+    filt = SafetyFilter(n, lower=LO, upper=HI)
+    a_lo, a_hi = np.tile(LO, (n, 1)).astype(float), np.tile(HI, (n, 1)).astype(float)
+    v_max = np.tile([LIM.max_speed_xy, LIM.max_speed_xy, LIM.max_speed_z], (n, 1))
+    w = filt.ellipsoid.inverse_squares
+    seen = set()
+    for _case in range(300):
+        p = rng.uniform(0.0, 0.8, size=(n, 3))
+        v = rng.uniform(-1.0, 1.0, size=(n, 3)) * v_max
+        u = rng.uniform(-1.0, 1.0, size=(n, 3)) * 3.0
+        hs = [Halfspace(int(d), (1.0, 0.0, 0.0), 0.9) for d in rng.choice(n, 2, replace=False)]
+        lo = np.minimum(np.maximum((-v_max - v) / period, a_lo), a_hi)
+        hi = np.maximum(np.minimum((v_max - v) / period, a_hi), a_lo)
+        realized = np.minimum(np.maximum(u, lo), hi)
+        safe = kernel(
+            p, v, u, a_lo, a_hi, v_max, period, True, w, filt.alpha, (1.0 + filt.margin) ** 2,
+            np.array([h.drone for h in hs], dtype=np.int64),
+            np.array([h.normal for h in hs]), np.array([h.offset for h in hs]), 1e-9,
+        )  # fmt: skip
+        res = filt.filter(p, v, realized, hs, lower=lo, upper=hi)
+        assert safe == (not res.solved)
+        seen.add(safe)
+    assert seen == {True, False}

@@ -31,6 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..foundation.extras import missing_extra
 from ..mission.compass import DIRECTION_VECTORS, DIRECTIONS, subzone_neighbour
+from .avoidance_kernel import safe_kernel
 from .separation import Ellipsoid, Halfspace, SafetyFilter
 
 try:
@@ -82,7 +83,8 @@ class Avoidance:
         self._v_max = np.tile(np.asarray(controller.speed_limit, float), (n, 1))
         self._period = float(controller.dt)
         self._clips_speed = bool(run.backend.clips_speed)
-        self._hs_drone = np.zeros(0, dtype=int)
+        self._kernel = safe_kernel()
+        self._hs_drone = np.zeros(0, dtype=np.int64)
         self._hs_normal = np.zeros((0, 3))
         self._hs_offset = np.zeros(0)
         self._boxes: dict[tuple[Any, ...], list[Halfspace]] = {}
@@ -152,7 +154,7 @@ class Avoidance:
                 self._boxes[k] = boxes
             out += boxes
         self.halfspaces = out
-        self._hs_drone = np.array([h.drone for h in out], dtype=int)
+        self._hs_drone = np.array([h.drone for h in out], dtype=np.int64)
         self._hs_normal = np.array([h.normal for h in out], dtype=float).reshape(-1, 3)
         self._hs_offset = np.array([h.offset for h in out], dtype=float)
 
@@ -189,15 +191,31 @@ class Avoidance:
         hi = np.maximum(np.minimum((self._v_max - v) / t, self._hi), self._lo)
         return lo, hi
 
+    def nominal_commands_are_safe(self, p: Any, v: Any, u: Any) -> bool:
+        """Whether the commands ``u`` need no filtering: the test of
+        :meth:`nominal_is_safe` on the accelerations the plant will realize (clipped
+        to this step's :meth:`command_box` where the plant clips the speed), compiled
+        when the ``fast`` extra is installed."""
+        if self._kernel is not None:
+            return bool(
+                self._kernel(
+                    p, v, u, self._lo, self._hi, self._v_max, self._period,
+                    self._clips_speed, self._w, self._alpha, self._h0,
+                    self._hs_drone, self._hs_normal, self._hs_offset, 1e-9,
+                )
+            )  # fmt: skip
+        realized = u
+        if self._clips_speed:
+            lo, hi = self.command_box(v)
+            realized = np.minimum(np.maximum(u, lo), hi)
+        return self.nominal_is_safe(p, v, realized)
+
     def __call__(self, t: float, states: SwarmState, acceleration: NDArray[np.float64]) -> Any:
         self.checks += 1
         p, v = states.positions, states.velocities
-        lo, hi = self.command_box(v)
-        realized = acceleration
-        if self._clips_speed:
-            realized = np.minimum(np.maximum(acceleration, lo), hi)
-        if self.nominal_is_safe(p, v, realized):
+        if self.nominal_commands_are_safe(p, v, acceleration):
             return acceleration
+        lo, hi = self.command_box(v)
         res = self.filter.filter(p, v, acceleration, self.halfspaces, lower=lo, upper=hi)
         if res.solved:
             self.waits += 1
