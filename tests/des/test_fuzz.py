@@ -268,9 +268,14 @@ def _cli(tmp: Path, ext: str, data: bytes, command: str) -> None:
         except SystemExit as stop:  # argparse's own usage errors
             code = stop.code if isinstance(stop.code, int) else 2
     assert code in (0, 2), (code, err.getvalue()[-400:])
-    if code == 2:
-        assert err.getvalue().startswith("swarmdes: error: ") or "usage:" in err.getvalue()
-        assert "Traceback" not in err.getvalue()
+    lines = err.getvalue().splitlines()
+    assert "Traceback" not in err.getvalue()
+    if code == 2 and "usage:" not in err.getvalue():
+        # warnings (one line each, e.g. a tolerated stray flag) may come before the error
+        assert lines and lines[-1].startswith("swarmdes: error: "), lines[-3:]
+        assert all(x.startswith("swarmdes: warning: ") for x in lines[:-1]), lines[:3]
+    elif code == 0:
+        assert all(x.startswith("swarmdes: warning: ") for x in lines), lines[:3]
 
 
 _EXT = {"gen": ".gen", "fsm": ".fsm", "json": ".json", "wmod": ".wmod"}
