@@ -16,7 +16,7 @@ import functools
 from collections.abc import Callable
 from typing import Any
 
-from .controllers.fused import numba_available
+from .controllers.fused import compiled_or_none
 
 __all__ = ["safe_kernel"]
 
@@ -82,12 +82,4 @@ def safe_kernel() -> Callable[..., bool] | None:
     """The compiled test ``(p, v, u, a_lo, a_hi, v_max, period, clips, w, alpha, h0,
     hs_drone, hs_normal, hs_offset, tol) -> bool`` (every array (N, 3) or per
     half-space), or None without Numba."""
-    if not numba_available():
-        return None
-    import numba
-
-    try:
-        compiled: Callable[..., bool] = numba.njit(cache=True)(_safe_source)
-    except Exception:  # pragma: no cover - a broken Numba install: use NumPy
-        return None
-    return compiled
+    return compiled_or_none(_safe_source)

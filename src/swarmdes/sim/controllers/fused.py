@@ -26,7 +26,7 @@ try:
 except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imports
     raise missing_extra("numpy", "sim") from _exc
 
-__all__ = ["fused_kernel", "plant_kernel", "numba_available"]
+__all__ = ["fused_kernel", "plant_kernel", "numba_available", "compiled_or_none"]
 
 
 def numba_available() -> bool:
@@ -114,19 +114,25 @@ def _kernel_source(  # pragma: no cover - compiled by Numba, checked against Num
             out[i, j] = min(m.sqrt(f / kf), max_rpm)
 
 
-@functools.lru_cache(maxsize=1)
-def fused_kernel() -> Callable[..., None] | None:
-    """The compiled kernel ``(acc, heading, rot, omega, out, consts, k_r, k_w, inertia,
-    inverse_t) -> None`` writing rpm into ``out``, or None without Numba."""
+def compiled_or_none(source: Callable[..., Any]) -> Callable[..., Any] | None:
+    """``source`` compiled by Numba (cached on disk), or None without Numba, with
+    ``SWARMDES_NUMBA=0`` or when compilation fails (a broken install: use NumPy)."""
     if not numba_available():
         return None
     import numba
 
     try:
-        compiled: Callable[..., None] = numba.njit(cache=True)(_kernel_source)
+        compiled: Callable[..., Any] = numba.njit(cache=True)(source)
     except Exception:  # pragma: no cover - a broken Numba install: use NumPy
         return None
     return compiled
+
+
+@functools.lru_cache(maxsize=1)
+def fused_kernel() -> Callable[..., None] | None:
+    """The compiled kernel ``(acc, heading, rot, omega, out, consts, k_r, k_w, inertia,
+    inverse_t) -> None`` writing rpm into ``out``, or None without Numba."""
+    return compiled_or_none(_kernel_source)
 
 
 def _plant_source(  # pragma: no cover - compiled by Numba, checked against NumPy
@@ -200,12 +206,4 @@ def _plant_source(  # pragma: no cover - compiled by Numba, checked against NumP
 def plant_kernel() -> Callable[..., None] | None:
     """The compiled rotor wrench of the PyBullet plant (motor lag, ground effect, drag;
     world-frame force and torque per drone), or None without Numba."""
-    if not numba_available():
-        return None
-    import numba
-
-    try:
-        compiled: Callable[..., None] = numba.njit(cache=True)(_plant_source)
-    except Exception:  # pragma: no cover - a broken Numba install: use NumPy
-        return None
-    return compiled
+    return compiled_or_none(_plant_source)
