@@ -626,10 +626,11 @@ BAD_WMOD = [
     (
         _module(
             NODES + '\n<EdgeList>\n<Edge Source="p" Target="q"><LabelBlock><SimpleIdentifier'
-            ' Name="a"/></LabelBlock>\n<GuardActionBlock/></Edge>\n</EdgeList>'
+            ' Name="a"/></LabelBlock>\n<GuardActionBlock><Guards><FunctionCallExpression/>'
+            "</Guards></GuardActionBlock></Edge>\n</EdgeList>"
         ),
         14,
-        "guards/actions",
+        "<FunctionCallExpression> is not supported in expressions",
     ),
     (
         _module(
@@ -659,7 +660,7 @@ BAD_WMOD = [
         '<Module Name="m">\n<EventDeclList/>\n<ComponentList>\n<VariableComponent Name="v"/>\n'
         "</ComponentList>\n</Module>",
         4,
-        "<VariableComponent> in <ComponentList> is not supported",
+        "variable 'v' needs one <VariableRange>",
     ),
     (
         _module(
@@ -667,7 +668,7 @@ BAD_WMOD = [
             '<IndexedIdentifier Name="a"/></LabelBlock></Edge>\n</EdgeList>'
         ),
         14,
-        "<IndexedIdentifier>",
+        "<IndexedIdentifier Name='a'> without an index",
     ),
     ("<Graph/>", 1, "expected a Waters <Module>"),
     (_module(NODES, '<EventDecl Kind="FANCY" Name="a"/>'), 3, "Kind must be"),
