@@ -41,6 +41,19 @@ def _components(path: str, component: str | None = None) -> list[tuple[str | Non
     return chosen
 
 
+def _note_properties(given: list[tuple[str | None, Automaton]], command: str) -> None:
+    """One stderr line naming the PROPERTY components ``command`` leaves out: in Waters
+    they are properties to verify, not part of the system (docs/formats.md)."""
+    import sys
+
+    names = [a.name for kind, a in given if kind == "PROPERTY"]
+    if names:
+        print(
+            f"swarmdes: note: {command}: PROPERTY components left out: {', '.join(names)}",
+            file=sys.stderr,
+        )
+
+
 # --- info -------------------------------------------------------------------------
 
 
@@ -93,7 +106,11 @@ def _cmd_compose(args: argparse.Namespace) -> int:
     from ..des.formats import write_model
 
     check_output(args.output, model=True)  # reject a bad output name before the work
-    automata = [a for path in args.files for _, a in _components(path)]
+    given = [item for path in args.files for item in _components(path)]
+    automata = [a for k, a in given if k != "PROPERTY"]
+    _note_properties(given, "compose")
+    if not automata:
+        raise UsageError("compose: the files hold no plant or specification component")
     result = product(*automata, name=args.name).relabel()
     write_model(result, args.output)
     print(
@@ -106,7 +123,11 @@ def _cmd_compose(args: argparse.Namespace) -> int:
 def _register_compose(sub: Subparsers) -> None:
     p = sub.add_parser("compose", help="synchronous product of all automata of all files")
     p.add_argument(
-        "files", nargs="+", metavar="FILE", help="model files; every automaton in them is a factor"
+        "files",
+        nargs="+",
+        metavar="FILE",
+        help="model files; every automaton in them is a factor, except the PROPERTY "
+        "components of a .wmod or .cif module (left out, with a note on stderr)",
     )
     p.add_argument(
         "-o",
@@ -207,7 +228,9 @@ def _cmd_supcon(args: argparse.Namespace) -> int:
     given = load(args.plant)
     plants = [a for kind, a in given if kind in (None, "PLANT")]
     specs = [a for kind, a in given if kind in ("SPEC", "SUPERVISOR")]
-    specs += [a for kind, a in load(args.spec or []) if kind != "PROPERTY"]
+    spec_given = load(args.spec or [])
+    specs += [a for kind, a in spec_given if kind != "PROPERTY"]
+    _note_properties(given + spec_given, "supcon")
     if not plants:
         raise UsageError("--plant: the files hold no automaton")
     name = args.name or "supervisor"
