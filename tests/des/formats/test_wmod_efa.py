@@ -13,7 +13,10 @@ from swarmdes.des import Automaton, FormatError
 from swarmdes.des.formats import parse_wmod, read_components
 from swarmdes.des.formats.limits import ReadLimits
 
-NS = 'xmlns="http://waters.sourceforge.net/xsd/module" xmlns:B="http://waters.sourceforge.net/xsd/base"'
+NS = (
+    'xmlns="http://waters.sourceforge.net/xsd/module" '
+    'xmlns:B="http://waters.sourceforge.net/xsd/base"'
+)
 
 
 def c(v: int) -> str:
@@ -67,13 +70,15 @@ def edge(src: str, dst: str, labels: str, guards: str = "", actions: str = "") -
 
 def comp(kind: str, name: str, nodes: str, edges: str, ident: str = "") -> str:
     head = f'<SimpleComponent Kind="{kind}"' + (f' Name="{name}">' if not ident else f">{ident}")
-    return f"{head}<Graph><NodeList>{nodes}</NodeList><EdgeList>{edges}</EdgeList></Graph></SimpleComponent>"
+    graph = f"<Graph><NodeList>{nodes}</NodeList><EdgeList>{edges}</EdgeList></Graph>"
+    return f"{head}{graph}</SimpleComponent>"
 
 
 def module(events: str, components: str, before: str = "") -> str:
     return (
         f'<?xml version="1.0" encoding="UTF-8"?>\n<Module Name="m" {NS}>\n{before}'
-        f'<EventDeclList><EventDecl Kind="PROPOSITION" Name=":accepting"/>{events}</EventDeclList>\n'
+        '<EventDeclList><EventDecl Kind="PROPOSITION" Name=":accepting"/>'
+        f"{events}</EventDeclList>\n"
         f"<ComponentList>\n{components}\n</ComponentList>\n</Module>\n"
     )
 
@@ -133,9 +138,9 @@ def test_counter_unfolds_over_its_range_with_variable_marking() -> None:
 def test_an_update_that_leaves_the_range_disables_the_transition() -> None:
     # No guards at all: put at x == 2 would give 3 and get at x == 0 would give -1,
     # both outside 0..2, so those transitions do not exist (Supremica issue 151).
-    text = BUFFER.replace(
-        "<Guards>" + b("<", i("x"), c(2)) + "</Guards>", ""
-    ).replace("<Guards>" + b(">", i("x"), c(0)) + "</Guards>", "")
+    text = BUFFER.replace("<Guards>" + b("<", i("x"), c(2)) + "</Guards>", "").replace(
+        "<Guards>" + b(">", i("x"), c(0)) + "</Guards>", ""
+    )
     assert "<Guards>" not in text
     ((_, a),) = read(text)
     assert facts(a) == facts(read(BUFFER)[0][1])
@@ -224,7 +229,10 @@ FOREACH = module(
         + edge(
             "used",
             "free",
-            '<ForeachEvent Name="j">' + N_MINUS_1 + "<EventList>" + i("finish", i("j"))
+            '<ForeachEvent Name="j">'
+            + N_MINUS_1
+            + "<EventList>"
+            + i("finish", i("j"))
             + "</EventList></ForeachEvent>",
         ),
     ),
@@ -324,11 +332,19 @@ def test_shared_variable_unfolding_equals_libfaudes_product_with_the_variable() 
     acq, rel = Event("acquire", True), Event("release", True)
     p1 = Automaton("P1", ("a",), (acq,), (("a", "acquire", "a"),), "a", frozenset({"a"}))
     p2 = Automaton(
-        "P2", ("p", "r"), (acq, rel), (("p", "release", "r"), ("r", "acquire", "p")), "r",
+        "P2",
+        ("p", "r"),
+        (acq, rel),
+        (("p", "release", "r"), ("r", "acquire", "p")),
+        "r",
         frozenset({"p"}),
     )
     n = Automaton(
-        "n", ("0", "1"), (acq, rel), (("0", "acquire", "1"), ("1", "release", "0")), "0",
+        "n",
+        ("0", "1"),
+        (acq, rel),
+        (("0", "acquire", "1"), ("1", "release", "0")),
+        "0",
         frozenset({"0"}),
     )
     ref = faudes_parallel([to_faudes(p1), to_faudes(p2), to_faudes(n)])
@@ -348,7 +364,10 @@ def test_shared_variable_unfolding_equals_libfaudes_product_with_the_variable() 
             "variable 'n' is shared by components of different kinds ('P1' (PLANT), 'P2' (SPEC))",
         ),
         (
-            BUFFER.replace(b("==", i("x"), c(0)) + "</VariableInitial>", b(">=", i("x"), c(0)) + "</VariableInitial>"),
+            BUFFER.replace(
+                b("==", i("x"), c(0)) + "</VariableInitial>",
+                b(">=", i("x"), c(0)) + "</VariableInitial>",
+            ),
             "variable 'x' has 3 initial values (0, 1, 2)",
         ),
         (
@@ -373,7 +392,9 @@ def test_shared_variable_unfolding_equals_libfaudes_product_with_the_variable() 
             "nondeterministic: state 'S{x=0}' has several transitions on 'put'",
         ),
         (
-            BUFFER.replace(b("+=", i("x"), c(1)), b("+=", i("x"), b("/", c(1), b("-", i("x"), i("x"))))),
+            BUFFER.replace(
+                b("+=", i("x"), c(1)), b("+=", i("x"), b("/", c(1), b("-", i("x"), i("x"))))
+            ),
             "division by zero",
         ),
     ],

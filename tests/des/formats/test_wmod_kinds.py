@@ -7,11 +7,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from test_wmod_efa import b, c, comp, edge, ev, i, module, node, var
 
 from swarmdes.cli import main
 from swarmdes.des.formats import read_components, read_model, write_model
-
-from test_wmod_efa import b, c, comp, edge, ev, i, module, node, var  # noqa: E402
 
 # Plant: a buffer x in 0..3 (put controllable, get uncontrollable), marked at x == 0.
 # Spec 'cap': at most two items (states s0, s1, s2), marked at s0.
@@ -58,7 +57,9 @@ def files(tmp_path: Path) -> Path:
 def test_supcon_on_a_module_equals_supcon_on_its_components_as_files(
     files: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    code, _, err = run(["supcon", "--plant", str(files / "m.wmod"), "-o", str(files / "a.gen")], capsys)
+    code, _, err = run(
+        ["supcon", "--plant", str(files / "m.wmod"), "-o", str(files / "a.gen")], capsys
+    )
     assert code == 0
     assert "PROPERTY components left out: never3" in err
     code, _, err = run(
@@ -96,7 +97,10 @@ def test_supcon_of_the_unfolded_module_equals_libfaudes(
     plant, spec = to_faudes(comps[0][1]), to_faudes(comps[1][1])
     ref = faudes.Generator()
     faudes.SupCon(plant, faudes.Generator(spec), ref)
-    assert run(["supcon", "--plant", str(files / "m.wmod"), "-o", str(files / "a.gen")], capsys)[0] == 0
+    assert (
+        run(["supcon", "--plant", str(files / "m.wmod"), "-o", str(files / "a.gen")], capsys)[0]
+        == 0
+    )
     ours = faudes.Generator(str(files / "a.gen"))
     assert faudes.LanguageEquality(ours, ref)
     assert (ours.Size(), ours.TransRelSize()) == (ref.Size(), ref.TransRelSize())

@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING
 
 from ..automaton import Automaton
 from ..errors import FormatError, ModelError
-from .wmod_expr import ExprError, Value, VarSlot, compile_expr
+from .wmod_expr import Expr, ExprError, Value, VarSlot, compile_expr
 
 if TYPE_CHECKING:
     from .wmod_read import Component, ModuleReader
@@ -77,10 +77,11 @@ def unfold_module(reader: ModuleReader) -> list[tuple[str, Automaton]]:
                 parent[find(i)] = find(owner[var])
             else:
                 owner[var] = i
-    for name, var in reader.variables.items():
-        if name not in owner and var.marking is not None:
+    for vname, variable in reader.variables.items():
+        if vname not in owner and variable.marking is not None:
             raise reader.err(
-                f"variable {name!r} has a marking predicate but no component uses it", var.line
+                f"variable {vname!r} has a marking predicate but no component uses it",
+                variable.line,
             )
     for i in range(len(comps)):
         group_of[i] = find(i)
@@ -117,7 +118,7 @@ def _state_name(locs: Sequence[str], names: Sequence[str], vals: Valuation) -> s
     base = ".".join(locs)
     if not names:
         return base
-    return base + "{" + ",".join(f"{n}={v}" for n, v in zip(names, vals)) + "}"
+    return base + "{" + ",".join(f"{n}={v}" for n, v in zip(names, vals, strict=True)) + "}"
 
 
 def unfold(reader: ModuleReader, members: list[Component], var_names: list[str]) -> Automaton:
@@ -131,7 +132,9 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
                 atoms[v] = v
     domains = [frozenset(reader.variables[n].values) for n in var_names]
 
-    def lookup_for(scope: dict[str, Value], local: dict[str, int]) -> Callable[[str, int], Value | VarSlot]:
+    def lookup_for(
+        scope: dict[str, Value], local: dict[str, int]
+    ) -> Callable[[str, int], Value | VarSlot]:
         def lookup(name: str, line: int) -> Value | VarSlot:
             if name in scope:
                 return scope[name]
@@ -145,9 +148,9 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
 
         return lookup
 
-    def compile_at(expr: object, scope: dict[str, Value], local: dict[str, int]) -> _Fn:
+    def compile_at(expr: Expr, scope: dict[str, Value], local: dict[str, int]) -> _Fn:
         try:
-            return compile_expr(expr, lookup_for(scope, local))  # type: ignore[arg-type]
+            return compile_expr(expr, lookup_for(scope, local))
         except ExprError as e:
             raise FormatError(e.message, where, e.line) from None
 
@@ -161,8 +164,8 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
         pred = compile_at(var.initial, var.scope, {name: 0})
         try:
             starts = [v for v in var.values if pred((v,))]
-        except ExprError as e:
-            raise FormatError(e.message, where, e.line) from None
+        except ExprError as bad:
+            raise FormatError(bad.message, where, bad.line) from None
         if len(starts) != 1:
             shown = ", ".join(map(str, starts[:5])) + (", ..." if len(starts) > 5 else "")
             raise reader.err(
@@ -201,11 +204,13 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     transitions: list[tuple[int, str, int]] = []
     line0 = members[0].line
 
-    def step(locs: tuple[str, ...], vals: Valuation, ev: str) -> set[tuple[tuple[str, ...], Valuation]]:
+    def step(
+        locs: tuple[str, ...], vals: Valuation, ev: str
+    ) -> set[tuple[tuple[str, ...], Valuation]]:
         options = []
         for k in users[ev]:
             enabled = []
-            for dst, guards, actions, line in edges[k].get((locs[k], ev), ()):
+            for dst, guards, actions, _ in edges[k].get((locs[k], ev), ()):
                 if all(g(vals) for g in guards):
                     enabled.append((k, dst, actions))
             if not enabled:
@@ -263,7 +268,7 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     if len(set(names)) != len(names):
         raise reader.err(f"component {name!r}: unfolded state names collide", line0)
     marked = set()
-    for (locs, vals), sname in zip(order, names):
+    for (locs, vals), sname in zip(order, names, strict=True):
         if all(loc in marked_locs[k] for k, loc in enumerate(locs)) and all(
             fn((vals[i],)) for i, fn in markings
         ):

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Union
 
 from .wmod_xml import XmlNode
 
@@ -46,7 +45,7 @@ __all__ = [
     "ASSIGNMENTS",
 ]
 
-Value = Union[int, str, range]
+Value = int | str | range
 
 
 class ExprError(Exception):
@@ -96,7 +95,7 @@ class EnumSet:
     line: int
 
 
-Expr = Union[Const, Ident, Unary, Binary, EnumSet]
+Expr = Const | Ident | Unary | Binary | EnumSet
 
 _BINARY = {
     "+",

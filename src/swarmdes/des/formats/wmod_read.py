@@ -14,6 +14,7 @@ node, reachable or not), and the components that use variables are unfolded by
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..automaton import Automaton, State
@@ -34,7 +35,7 @@ from .wmod_expr import (
     expr_from_xml,
     identifier_name,
 )
-from .wmod_xml import IGNORED_TAGS, XmlNode
+from .wmod_xml import XmlNode
 
 __all__ = ["COMPONENT_KINDS", "ACCEPTING", "Edge", "Component", "Variable", "ModuleReader"]
 
@@ -106,7 +107,7 @@ class ModuleReader:
     def unsupported(self, node: XmlNode, context: str) -> FormatError:
         return self.err(f"<{node.tag}> in {context} is not supported", node)
 
-    def lookup_in(self, scope: dict[str, Value]) -> object:
+    def lookup_in(self, scope: dict[str, Value]) -> Callable[[str, int], Value | VarSlot]:
         def lookup(name: str, line: int) -> Value | VarSlot:
             if name in scope:
                 return scope[name]
@@ -118,7 +119,7 @@ class ModuleReader:
 
     def value(self, node: XmlNode, scope: dict[str, Value]) -> Value:
         try:
-            return evaluate(expr_from_xml(node), self.lookup_in(scope))  # type: ignore[arg-type]
+            return evaluate(expr_from_xml(node), self.lookup_in(scope))
         except ExprError as e:
             raise self.err(e.message, e.line) from None
 
@@ -136,7 +137,7 @@ class ModuleReader:
             try:
                 ident = expr_from_xml(idents[0])
                 assert isinstance(ident, Ident)
-                return identifier_name(ident, self.lookup_in(scope))  # type: ignore[arg-type]
+                return identifier_name(ident, self.lookup_in(scope))
             except ExprError as e:
                 raise self.err(e.message, e.line) from None
         if not name:
@@ -150,7 +151,7 @@ class ModuleReader:
             if isinstance(expr, EnumSet):
                 values: tuple[Value, ...] = expr.atoms
             else:
-                v = evaluate(expr, self.lookup_in(scope))  # type: ignore[arg-type]
+                v = evaluate(expr, self.lookup_in(scope))
                 if not isinstance(v, range):
                     raise ExprError(f"{what} must be a range such as 0..3, got {v!r}", node.line)
                 values = tuple(v)
@@ -159,7 +160,9 @@ class ModuleReader:
         self.limits.check("states", len(values), self.where, node.line)
         return values
 
-    def foreach(self, node: XmlNode, scope: dict[str, Value]) -> list[tuple[dict[str, Value], list[XmlNode]]]:
+    def foreach(
+        self, node: XmlNode, scope: dict[str, Value]
+    ) -> list[tuple[dict[str, Value], list[XmlNode]]]:
         """``(scope, body elements)`` once per value of a foreach block."""
         index = node.attrs.get("Name")
         parts = node.parts()
@@ -216,7 +219,9 @@ class ModuleReader:
             if alias.tag != "ConstantAlias":
                 raise self.unsupported(alias, "<ConstantAliasList>")
             name = alias.attrs.get("Name")
-            body = [c for p in alias.parts() if p.tag == "ConstantAliasExpression" for c in p.parts()]
+            body = [
+                c for p in alias.parts() if p.tag == "ConstantAliasExpression" for c in p.parts()
+            ]
             if not name or len(body) != 1:
                 raise self.err("<ConstantAlias> needs a Name and one expression", alias)
             if name in self.constants:
@@ -270,8 +275,12 @@ class ModuleReader:
                 raise self.err("<EventAlias> needs a Name and an <EventListExpression>", alias)
             if name in self.aliases or name in self.events:
                 raise self.err(f"event alias {name!r} clashes with an earlier name", alias)
-            items = [c for p in bodies[0].parts() for c in (p.parts() if p.tag == "EventList" else [p])]
-            self.aliases[name] = [n for n, _ in self.labels(items, self.constants, f"alias {name!r}")]
+            items = [
+                c for p in bodies[0].parts() for c in (p.parts() if p.tag == "EventList" else [p])
+            ]
+            self.aliases[name] = [
+                n for n, _ in self.labels(items, self.constants, f"alias {name!r}")
+            ]
 
     def labels(
         self, items: list[XmlNode], scope: dict[str, Value], context: str
@@ -288,7 +297,7 @@ class ModuleReader:
             try:
                 ident = expr_from_xml(item)
                 assert isinstance(ident, Ident)
-                name = identifier_name(ident, self.lookup_in(scope))  # type: ignore[arg-type]
+                name = identifier_name(ident, self.lookup_in(scope))
             except ExprError as e:
                 raise self.err(f"{context}: {e.message}", e.line) from None
             if name in self.aliases:
@@ -325,7 +334,9 @@ class ModuleReader:
             if part.tag == "VariableInitial":
                 body = part.parts()
                 if len(body) != 1:
-                    raise self.err(f"variable {name!r}: <VariableInitial> needs one predicate", part)
+                    raise self.err(
+                        f"variable {name!r}: <VariableInitial> needs one predicate", part
+                    )
                 initial = self.expr(body[0])
             elif part.tag == "VariableMarking":
                 body = part.parts()
@@ -480,7 +491,7 @@ class ModuleReader:
                             a,
                         )
                     try:
-                        var = identifier_name(action.left, self.lookup_in(c.scope))  # type: ignore[arg-type]
+                        var = identifier_name(action.left, self.lookup_in(c.scope))
                     except ExprError as err:
                         raise self.err(err.message, err.line) from None
                     if var in assigned:
@@ -531,7 +542,7 @@ class ModuleReader:
                 for index in expr.indices:
                     walk(index)
                 try:
-                    name = identifier_name(expr, self.lookup_in(c.scope))  # type: ignore[arg-type]
+                    name = identifier_name(expr, self.lookup_in(c.scope))
                 except ExprError:
                     return  # reported when compiled
                 if name in self.variables and name not in c.scope:
