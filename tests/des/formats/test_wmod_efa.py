@@ -426,3 +426,38 @@ def test_read_components_gives_the_unfolded_automata(tmp_path: Path) -> None:
         ("PLANT", "machine[1]"),
         ("SPEC", "mutex"),
     ]
+
+
+def test_indexed_variables_inside_foreach() -> None:
+    # foreach k in 0..1: variable cnt[k] in 0..1 from 0 and component C[k] whose
+    # tick[k] sets cnt[k] = 1 once (then the guard cnt[k] == 0 fails): 2 states each.
+    body = var("", b("..", c(0), c(1)), b("==", i("cnt", i("k")), c(0))).replace(
+        '<VariableComponent Name="">', "<VariableComponent>" + i("cnt", i("k"))
+    ) + comp(
+        "PLANT",
+        "",
+        node("q", initial=True),
+        edge(
+            "q",
+            "q",
+            i("tick", i("k")),
+            b("==", i("cnt", i("k")), c(0)),
+            b("=", i("cnt", i("k")), c(1)),
+        ),
+        ident=i("C", i("k")),
+    )
+    text = module(
+        ev("tick", rng=b("..", c(0), c(1))),
+        '<ForeachComponent Name="k">'
+        + b("..", c(0), c(1))
+        + f"<ComponentList>{body}</ComponentList></ForeachComponent>",
+    )
+    comps = read(text)
+    assert [a.name for _, a in comps] == ["C[0]", "C[1]"]
+    for n, (_, a) in enumerate(comps):
+        assert facts(a) == (
+            {f"q{{cnt[{n}]=0}}", f"q{{cnt[{n}]=1}}"},
+            {(f"q{{cnt[{n}]=0}}", f"tick[{n}]", f"q{{cnt[{n}]=1}}")},
+            f"q{{cnt[{n}]=0}}",
+            {f"q{{cnt[{n}]=0}}", f"q{{cnt[{n}]=1}}"},
+        )
