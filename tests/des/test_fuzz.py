@@ -160,6 +160,7 @@ _PARSERS: dict[str, Callable[[str], Any]] = {
     "fsm": lambda t: parse_fsm(t, "f.fsm", limits=LIMITS),
     "json": lambda t: parse_json(t, "f.json", limits=LIMITS),
     "wmod": lambda t: parse_wmod(t, "f.wmod"),
+    "wmod-efa": lambda t: parse_wmod(t, "f.wmod", LIMITS),
     "zones": lambda t: parse_zone_list(t, "--estimate"),
     "strictjson": lambda t: strictjson.loads(t, "f.json"),
     "toml": lambda t: parse_toml(t, "f.toml"),
@@ -168,6 +169,47 @@ _SEEDS["zones"] = "1, 2,6"
 _VOCAB["zones"] = [",", " ", ";", "+", "01", "٣", "_"]
 _SEEDS["strictjson"] = '{"a": 1, "b": [1, 2, {"c": null}]}'
 _VOCAB["strictjson"] = _VOCAB["json"]
+# An extended-finite-automaton module: a bounded counter, a foreach over a constant
+# range, guards and actions (docs/formats.md, Waters modules).
+_SEEDS["wmod-efa"] = (
+    '<?xml version="1.0" encoding="UTF-8"?>\n<Module Name="m" '
+    'xmlns="http://waters.sourceforge.net/xsd/module" '
+    'xmlns:B="http://waters.sourceforge.net/xsd/base">'
+    '<ConstantAliasList><ConstantAlias Name="N"><ConstantAliasExpression>'
+    '<IntConstant Value="2"/></ConstantAliasExpression></ConstantAlias></ConstantAliasList>'
+    '<EventDeclList><EventDecl Kind="PROPOSITION" Name=":accepting"/>'
+    '<EventDecl Kind="CONTROLLABLE" Name="put"/>'
+    '<EventDecl Kind="UNCONTROLLABLE" Name="get"/></EventDeclList><ComponentList>'
+    '<VariableComponent Name="x"><VariableRange><BinaryExpression Operator="..">'
+    '<IntConstant Value="0"/><SimpleIdentifier Name="N"/></BinaryExpression></VariableRange>'
+    '<VariableInitial><BinaryExpression Operator="=="><SimpleIdentifier Name="x"/>'
+    '<IntConstant Value="0"/></BinaryExpression></VariableInitial></VariableComponent>'
+    '<ForeachComponent Name="i"><BinaryExpression Operator="..">'
+    '<IntConstant Value="0"/><IntConstant Value="1"/></BinaryExpression><ComponentList>'
+    '<SimpleComponent Kind="PLANT"><IndexedIdentifier Name="B">'
+    '<SimpleIdentifier Name="i"/></IndexedIdentifier><Graph><NodeList>'
+    '<SimpleNode Name="S" Initial="true"><EventList><SimpleIdentifier Name=":accepting"/>'
+    '</EventList></SimpleNode></NodeList><EdgeList><Edge Source="S" Target="S"><LabelBlock>'
+    '<SimpleIdentifier Name="put"/></LabelBlock><GuardActionBlock><Guards>'
+    '<BinaryExpression Operator="&lt;"><SimpleIdentifier Name="x"/>'
+    '<SimpleIdentifier Name="N"/></BinaryExpression></Guards><Actions>'
+    '<BinaryExpression Operator="+="><SimpleIdentifier Name="x"/><IntConstant Value="1"/>'
+    "</BinaryExpression></Actions></GuardActionBlock></Edge></EdgeList></Graph>"
+    "</SimpleComponent></ComponentList></ForeachComponent></ComponentList></Module>\n"
+)
+_VOCAB["wmod-efa"] = _VOCAB["wmod"] + [
+    '<BinaryExpression Operator="+=">',
+    '<BinaryExpression Operator="..">',
+    "</BinaryExpression>",
+    '<IntConstant Value="',
+    '<SimpleIdentifier Name="x"/>',
+    '<IndexedIdentifier Name="B">',
+    "<Guards>",
+    "</Guards>",
+    "<Actions>",
+    '<UnaryExpression Operator="!">',
+    "<EnumSetExpression>",
+]
 _SEEDS["toml"] = (
     '[campaign]\nname = "c"\nseed = 1\n[base]\nmax_time_s = 60.0\n'
     "[sweep]\nestimate = [[1, 2], [6, 7]]\ntrial = { a = 1 }\n"
