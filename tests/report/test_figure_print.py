@@ -1,7 +1,8 @@
 """Every report figure at both IEEE print widths (3.5 in single column, 7.16 in
 double column): text at least 7 pt at print size, no two labels' boxes overlapping
 and no text outside the figure, measured with matplotlib's own renderer
-(``Text.get_window_extent``) on the figure as saved."""
+(``Text.get_window_extent``) on the figure as saved. In the map and snapshot
+figures no marker (drone icon, base star, reference marker) touches a label either."""
 
 from __future__ import annotations
 
@@ -53,6 +54,10 @@ def _makers(runs: dict[str, Any]) -> dict[str, Callable[[Path, float], list[Path
     }
 
 
+#: The figures whose markers are checked against their labels (the drone icons sit on
+#: the map there).
+MARKER_CHECKED = {"map", "snapshots"}
+
 #: Figure/size pairs whose layout is not yet clean: the check runs and must fail until
 #: fixed (none left: every figure has a layout per width).
 NOT_YET_CLEAN: set[tuple[str, str]] = set()
@@ -95,6 +100,9 @@ def test_figure_prints_cleanly(
         assert fig.get_figwidth() == pytest.approx(width, abs=0.01)
         assert fig.dpi * 0 + P.PNG_DPI == 300
         issues = P.text_issues(fig)
+        if name in MARKER_CHECKED:
+            assert P.marker_boxes(fig), "no marker found: the check would pass vacuously"
+            issues += P.marker_issues(fig)
         assert issues == [], "\n".join(issues)
 
 
@@ -109,6 +117,27 @@ def test_the_checker_sees_small_fonts_and_overlaps() -> None:
     issues = P.text_issues(fig)
     assert any(i.startswith("overlap: 'one label'") for i in issues)
     assert any(i.startswith("font 5 pt") for i in issues)
+
+
+def test_the_checker_sees_markers_over_labels() -> None:
+    from swarmdes.foundation.plotting import new_figure
+
+    fig = new_figure(3.5, 2.0)
+    ax = fig.add_axes((0.1, 0.1, 0.8, 0.8))
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 10)
+    ax.text(2, 5, "A", fontsize=8, ha="center", va="center")
+    ax.text(8, 5, "B", fontsize=8, ha="center", va="center")
+    ax.scatter([2.0], [5.0], marker=F.quatrefoil(), s=36)  # over A
+    ax.plot([8.0], [2.0], marker="*", markersize=9)  # 3 units under B: clear
+    issues = P.marker_issues(fig)
+    assert issues == ["marker over label: scatter 0 #0 and 'A'"]
+    # the star moved onto B: seen too
+    ax.lines[0].set_data([8.0], [5.2])
+    assert "marker over label: marker * (line 0) and 'B'" in P.marker_issues(fig)
+    # a marker clipped away by its axes draws nothing
+    ax.lines[0].set_data([80.0], [5.0])
+    assert len(P.marker_issues(fig)) == 1
 
 
 def _campaign_summary() -> tuple[dict[str, Any], dict[str, Any]]:

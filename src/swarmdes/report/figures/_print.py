@@ -25,6 +25,8 @@ __all__ = [
     "save_print",
     "capture_figures",
     "text_issues",
+    "marker_boxes",
+    "marker_issues",
     "declutter",
     "fit_print",
 ]
@@ -162,6 +164,89 @@ def text_issues(fig: Any, min_pt: float = MIN_FONT_PT, slack_px: float = 0.5) ->
                 and min(a.y1, b.y1) - max(a.y0, b.y0) > 2 * slack_px
             ):
                 issues.append(f"overlap: {la!r} and {lb!r}")
+    return issues
+
+
+def marker_boxes(fig: Any) -> list[tuple[Any, str]]:
+    """The drawn box of every marker in the axes of ``fig``, in display pixels, with a
+    name (``"scatter 3 #2"``: the third collection's second point).
+
+    A scatter marker's box is its path under the collection's own size transform
+    (``PathCollection.get_transforms``, already in pixels at the figure's dpi), placed
+    at its offset; a line marker's is its ``MarkerStyle`` path scaled by
+    ``markersize`` points. Half the edge width is added; a marker clipped by its axes
+    keeps only the part inside, and one wholly outside is dropped. Legend handles (not
+    in an axes) are not markers of the drawing.
+    """
+    from matplotlib.collections import PathCollection
+    from matplotlib.markers import MarkerStyle
+    from matplotlib.transforms import Affine2D, Bbox
+
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    px_per_pt = fig.dpi / 72.0
+    out: list[tuple[Any, str]] = []
+
+    def keep(box: Any, ax: Any, clip: bool, name: str) -> None:
+        if clip:
+            frame = ax.get_window_extent(renderer)
+            box = Bbox.intersection(box, frame)
+            if box is None or box.width <= 0 or box.height <= 0:
+                return
+        out.append((box, name))
+
+    for ax in fig.axes:
+        if not ax.get_visible():
+            continue
+        for k, coll in enumerate(ax.collections):
+            if not isinstance(coll, PathCollection) or not coll.get_visible():
+                continue
+            paths, sizes = coll.get_paths(), coll.get_transforms()
+            offsets = coll.get_offset_transform().transform(coll.get_offsets())
+            widths = coll.get_linewidths()
+            for i, (x, y) in enumerate(offsets):
+                tr = Affine2D(sizes[i % len(sizes)]) if len(sizes) else Affine2D()
+                ext = paths[i % len(paths)].get_extents(tr)
+                rim = float(widths[i % len(widths)]) * px_per_pt / 2 if len(widths) else 0.0
+                box = Bbox.from_extents(
+                    x + ext.x0 - rim, y + ext.y0 - rim, x + ext.x1 + rim, y + ext.y1 + rim
+                )
+                keep(box, ax, coll.get_clip_on(), f"scatter {k} #{i}")
+        for k, line in enumerate(ax.lines):
+            marker = line.get_marker()
+            if not line.get_visible() or marker in (None, "", " ", "None", "none"):
+                continue
+            style = MarkerStyle(marker)
+            size = line.get_markersize() * px_per_pt
+            tr = style.get_transform() + Affine2D().scale(size)
+            ext = style.get_path().get_extents(tr)
+            rim = line.get_markeredgewidth() * px_per_pt / 2
+            for x, y in line.get_transform().transform(line.get_xydata()):
+                box = Bbox.from_extents(
+                    x + ext.x0 - rim, y + ext.y0 - rim, x + ext.x1 + rim, y + ext.y1 + rim
+                )
+                keep(box, ax, line.get_clip_on(), f"marker {marker!s} (line {k})")
+    return out
+
+
+def marker_issues(fig: Any, slack_px: float = 0.5) -> list[str]:
+    """Labels that a marker touches: every drawn text box of ``fig`` (as
+    :func:`text_issues` finds them) against every box of :func:`marker_boxes`, both
+    shrunk by ``slack_px``. An empty list means no drone icon, base star or reference
+    marker covers a label."""
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    marks = marker_boxes(fig)
+    issues = []
+    for t in _texts(fig):
+        a = t.get_window_extent(renderer)
+        label = t.get_text().replace("\n", " ")[:40]
+        for b, name in marks:
+            if (
+                min(a.x1, b.x1) - max(a.x0, b.x0) > 2 * slack_px
+                and min(a.y1, b.y1) - max(a.y0, b.y0) > 2 * slack_px
+            ):
+                issues.append(f"marker over label: {name} and {label!r}")
     return issues
 
 

@@ -66,11 +66,14 @@ def draw_map(
     number_size: float = 8.0,
     faded: bool = False,
     nfz_labels: bool = True,
+    or_number: bool = True,
 ) -> None:
     """Draw the mission map into ``ax`` in metres (x east, y north; zone 1 top-left).
 
     The NFZ Δ is a hatched band of width ``nfz_band`` (default 0.35 zone) around the
     grid; unsafe zones are dark grey; the OR is split into its four sub-zones.
+    ``or_number=False`` leaves the OR's number out (a figure that labels the OR
+    itself, outside the drones' way).
     """
     from matplotlib.patches import Rectangle
 
@@ -139,7 +142,7 @@ def draw_map(
                 zorder=1,
             )
         )
-        if numbers:
+        if numbers and (or_number or z != spec.or_zone):
             # the OR's number in its north-east corner: the swarm waits in A (north-west)
             ortop = z == spec.or_zone
             ax.text(
@@ -231,7 +234,8 @@ def map_figure(
     """The mission area grid map (the paper's Fig. 1), with a legend.
 
     An enlarged view of the OR on the right shows the sub-zones, the base and the
-    swarm's formation at a readable size (the real formation fills sub-zone A).
+    swarm's formation at a readable size (the real formation fills sub-zone A); the
+    sub-zone letters are written there only, clear of the drone icons.
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -273,7 +277,9 @@ def map_figure(
     zoom = fig.add_axes(
         (zoom_box[0] / width_in, zoom_box[1] / fig_h, zoom_in / width_in, zoom_in / fig_h)
     )
-    draw_map(ax, geom, number_size=numbers)
+    # the sub-zone letters only in the enlarged OR: on the map the formation fills
+    # sub-zone A, and a letter there would sit under the drones
+    draw_map(ax, geom, number_size=numbers, subzone_labels=False)
     swarm = list(swarm_xy) if swarm_xy is not None else swarm_formation(geom, drones, spacing_m)
     qf = quatrefoil()
     # a drone icon 0.8 of the formation's spacing wide: icons do not touch, and the

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...foundation.plotting import new_figure
-from ._print import DOUBLE_COLUMN_IN, MIN_FONT_PT, declutter, is_single, save_print
+from ._print import DOUBLE_COLUMN_IN, MIN_FONT_PT, is_single, save_print
 from ._style import COLOURS, at_time, hide_axes, quatrefoil, run_geometry
 from .map import draw_map
 
@@ -54,6 +54,31 @@ def _view(run: RunResult, t_end: float) -> tuple[float, float, float, float]:
     return x0 - pad, x1 + pad, y0 - pad, y1 + pad
 
 
+#: Height of the label strips above and below the map of a panel, in points: the OR's
+#: sub-zone letters and its number are written there, where no drone flies.
+_STRIP_PT = 1.45 * MIN_FONT_PT
+
+
+def _label_or(ax: Any, run: RunResult, top: float, bottom: float) -> None:
+    """The OR's labels outside the zone: ``A  13  B`` over its north edge (at the
+    sub-zones' centres, the number between them), ``D  C`` under its south edge."""
+    geom = run_geometry(run)
+    cx, _cy = geom.centre(run.spec.map.or_zone)
+    q = geom.zone_size / 4
+    style = {"ha": "center", "va": "center", "fontsize": MIN_FONT_PT, "zorder": 8}
+    for text, x, y in (("A", cx - q, top), ("B", cx + q, top), ("D", cx - q, bottom)):
+        ax.text(x, y, text, fontweight="bold", color="#2f6b2f", **style)
+    ax.text(cx + q, bottom, "C", fontweight="bold", color="#2f6b2f", **style)
+    ax.text(cx, top, str(run.spec.map.or_zone), color="#333333", **style)
+
+
+def _or_box(run: RunResult) -> tuple[float, float, float, float]:
+    geom = run_geometry(run)
+    cx, cy = geom.centre(run.spec.map.or_zone)
+    h = geom.zone_size / 2
+    return cx - h, cy - h, cx + h, cy + h
+
+
 def _mode_at(run: RunResult, t: float) -> str:
     mode = "NOMINAL"
     for e in run.events:
@@ -80,35 +105,69 @@ def snapshots_figure(
     counts as near (``swarm_range_m``, around the centroid of the other drones).
     ``times`` are seconds since the run started (default :func:`snapshot_times`).
     Four panels in a row at double-column width, two by two at single-column width.
+    The OR's sub-zone letters and its number stand in strips over and under the map
+    (``A 13 B`` north, ``D C`` south), where no drone covers them; drone icons are
+    0.8 of the formation spacing wide, so the formation keeps its real extent (the
+    lost drone 1.7).
     """
     from matplotlib.lines import Line2D
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Rectangle
 
     geom = run_geometry(run)
     times = list(times) if times is not None else snapshot_times(run)
     spec = run.spec
     vx0, vx1, vy0, vy1 = _view(run, max(times))
-    aspect = (vy1 - vy0) / (vx1 - vx0)
     qf = quatrefoil()
     single = is_single(width_in)
     cols = 2 if single and len(times) > 2 else len(times)
     rows = -(-len(times) // cols)
     gap, margin = 0.06, 0.02
     panel_w = (width_in - 2 * margin - gap * (cols - 1)) / cols
+    pts_per_m = panel_w * 72.0 / (vx1 - vx0)
+    # the label strips above and below the map (the OR's letters and number)
+    strip = _STRIP_PT / pts_per_m
+    or_x0, or_y0, _or_x1, or_y1 = _or_box(run)
+    my0, my1 = vy0, vy1  # the map part of the view
+    vy0, vy1 = min(vy0, or_y0 - strip), max(vy1, or_y1 + strip)
+    aspect = (vy1 - vy0) / (vx1 - vx0)
     panel_h = panel_w * aspect
+    # drone icons 0.8 of the formation spacing wide (the lost drone 1.7, to stand out), as
+    # on the map: the swarm keeps its real extent and leaves room around it
+    icon_pt = 0.8 * spec.swarm_spacing_m * pts_per_m
+    lost_pt = 1.7 * spec.swarm_spacing_m * pts_per_m
     title_h = (2 * 1.25 * MIN_FONT_PT + 3) / 72
     legend_h = (3 if single else 1) * 1.4 * MIN_FONT_PT / 72 + 0.06
     height = rows * (panel_h + title_h) + legend_h + margin
     fig = new_figure(width_in, height)
     ts = run.times
     lost = run.lost_drone
-    movable: list[Any] = []
     for k, t in enumerate(times):
         r, c = divmod(k, cols)
         x0 = margin + c * (panel_w + gap)
         y0 = height - margin - (r + 1) * (panel_h + title_h) + 0.0
         ax = fig.add_axes((x0 / width_in, y0 / height, panel_w / width_in, panel_h / height))
-        draw_map(ax, geom, number_size=MIN_FONT_PT, markers=True, nfz_band=0.0, nfz_labels=False)
+        draw_map(
+            ax,
+            geom,
+            number_size=MIN_FONT_PT,
+            markers=True,
+            nfz_band=0.0,
+            nfz_labels=False,
+            subzone_labels=False,
+            or_number=False,
+        )
+        # the strips are margins: white over the neighbouring zones, without their numbers
+        for t_ in list(ax.texts):
+            if not my0 <= t_.get_position()[1] <= my1:
+                t_.remove()
+        for y_lo, y_hi in ((vy0, my0), (my1, vy1)):
+            if y_hi > y_lo:
+                ax.add_patch(
+                    Rectangle(
+                        (vx0, y_lo), vx1 - vx0, y_hi - y_lo, facecolor="white", lw=0, zorder=7
+                    )
+                )
+        _label_or(ax, run, or_y1 + strip / 2, or_y0 - strip / 2)
         i = at_time(ts, t)
         frame = run.positions[i]
         others = [p for j, p in enumerate(frame) if j != lost]
@@ -116,7 +175,7 @@ def snapshots_figure(
             [p[0] for p in others],
             [p[1] for p in others],
             marker=qf,
-            s=28,
+            s=icon_pt**2,
             color="black",
             zorder=6,
             linewidths=0,
@@ -137,7 +196,7 @@ def snapshots_figure(
             [me[0]],
             [me[1]],
             marker=qf,
-            s=60,
+            s=lost_pt**2,
             color=COLOURS["lost"],
             zorder=9,
             edgecolors="white",
@@ -170,7 +229,6 @@ def snapshots_figure(
         else:
             name = _mode_at(run, ts[i]).lower()
         ax.set_title(f"({'abcdefgh'[k]}) t = {ts[i]:.1f} s\n{name}", fontsize=MIN_FONT_PT, pad=2)
-        movable.extend(tx for tx in ax.texts if tx.get_text() in ("A", "B", "C", "D"))
     handles = [
         Line2D([], [], marker=qf, color="black", linestyle="none", markersize=7, label="swarm"),
         Line2D(
@@ -199,5 +257,4 @@ def snapshots_figure(
         bbox_to_anchor=(0.5, 0.0),
         borderaxespad=0.2,
     )
-    declutter(fig, movable, step_pt=2.0, rings=2)
     return save_print(fig, out_stem)
