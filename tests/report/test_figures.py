@@ -66,7 +66,7 @@ def test_map_figure_shows_every_zone_the_nfz_and_the_legend(tmp_path: Path) -> N
         assert str(z) in texts, f"zone {z} is not labelled"
     assert texts.count("Δ") == 4  # one label on each side of the band
     for sub in "ABCD":
-        assert texts.count(sub) == 2  # on the map and in the enlarged OR
+        assert texts.count(sub) == 1  # in the enlarged OR only (the drones fill A on the map)
     assert "unsafe (10, 16)" in texts
     assert "swarm (10 drones)" in texts
 

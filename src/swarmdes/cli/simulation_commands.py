@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ..foundation.errors import UsageError
 from ._common import (
@@ -76,6 +77,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     spec = spec.replace(name=spec.name if args.spec or args.scenario else "cli", **changes)
     if args.out:
         check_output(args.out)
+    if args.animate:
+        check_output(args.animate)
+        from ..report.animation import check_animation_path
+
+        check_animation_path(args.animate)
+    if args.animate_speed is not None and not args.animate:
+        raise UsageError("--animate-speed needs --animate FILE.gif|mp4")
     if spec.gui:
         # The PyBullet GUI prints its OpenGL and thread chatter from C onto fd 1; keep
         # it off stdout so that --json stays one parseable object.
@@ -85,10 +93,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate(spec)
     if args.out:
         result.save(args.out)
+    wrote = None
+    if args.animate:
+        from ..report.animation import DEFAULT_SPEED, animate_run
+
+        speed = DEFAULT_SPEED if args.animate_speed is None else args.animate_speed
+        wrote = animate_run(result, args.animate, speed=speed).to_text()
     if args.json:
         print_json(result.summary())
+        if wrote:
+            print(wrote, file=sys.stderr)  # stdout stays one JSON object
     else:
         print(result.to_text())
+        if wrote:
+            print(wrote)
     return 0 if result.ok else 1
 
 
@@ -148,6 +166,19 @@ def _register_simulate(sub: Subparsers) -> None:
     p.add_argument("--gui", action="store_true", help="open the PyBullet window (needs a display)")
     p.add_argument("--out", metavar="RUN.json", help="save the full run")
     p.add_argument("--json", action="store_true", help="print the run's summary as JSON")
+    p.add_argument(
+        "--animate",
+        metavar="RUN.gif|RUN.mp4",
+        help="write the run's replay as an animation: the map, the drones, the lost "
+        "drone's mode and event, the sim time (GIF by Pillow; MP4 needs ffmpeg)",
+    )
+    p.add_argument(
+        "--animate-speed",
+        type=float,
+        metavar="X",
+        help="with --animate: simulated seconds per second of animation, at 10 frames "
+        "a second (default: 10, one frame per simulated second)",
+    )
     p.set_defaults(func=_cmd_simulate)
 
 
