@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..foundation.errors import MissingExtraError, ModelError
-from ..foundation.validation import check_positive
+from ..foundation.validation import check_int, check_positive
 
 if TYPE_CHECKING:
     from ..sim.record import RunResult
@@ -43,7 +43,7 @@ __all__ = [
 ANIMATION_SUFFIXES: tuple[str, ...] = (".gif", ".mp4")
 #: Playback speed (simulated seconds per second of animation) and frame rate.
 DEFAULT_SPEED = 10.0
-DEFAULT_FPS = 10.0
+DEFAULT_FPS = 10
 #: The animation's size: 5.0 x 5.8 in at 100 dpi, 500 x 580 pixels (even, as H.264 wants).
 _WIDTH_IN, _HEIGHT_IN, _DPI = 5.0, 5.8, 100
 #: The lost drones' colours, in the order of the spec's losses.
@@ -78,7 +78,7 @@ class AnimationResult:
 
     path: Path
     frames: int
-    fps: float
+    fps: int
     speed: float
     width_px: int
     height_px: int
@@ -149,7 +149,7 @@ def _lost_drones(run: RunResult) -> list[int]:
 
 
 def animation_frames(
-    run: RunResult, speed: float = DEFAULT_SPEED, fps: float = DEFAULT_FPS
+    run: RunResult, speed: float = DEFAULT_SPEED, fps: int = DEFAULT_FPS
 ) -> list[AnimationFrame]:
     """The frames of the animation: the samples the report's replay keeps at
     ``fps / speed`` samples per simulated second (:func:`.replay.replay_data`: the
@@ -157,7 +157,7 @@ def animation_frames(
     from .replay import replay_data
 
     speed = check_positive("speed", speed)
-    fps = check_positive("fps", fps)
+    fps = check_int("fps", fps, minimum=1)
     data = replay_data(run, hz=fps / speed)
     drones = _lost_drones(run)
     events = [e for e in run.events if e.drone in drones]
@@ -181,9 +181,7 @@ def animation_frames(
 
 def _status(frame: AnimationFrame, speed: float) -> tuple[str, list[str]]:
     head = f"t = {frame.t:6.1f} s    ({speed:g}x real time)"
-    lines = [
-        f"lost drone {s.drone}: {s.mode:<9}  event {s.event or '-'}" for s in frame.lost
-    ]
+    lines = [f"lost drone {s.drone}: {s.mode:<9}  event {s.event or '-'}" for s in frame.lost]
     return head, lines
 
 
@@ -192,34 +190,39 @@ def animate_run(
     path: str | Path,
     *,
     speed: float = DEFAULT_SPEED,
-    fps: float = DEFAULT_FPS,
+    fps: int = DEFAULT_FPS,
 ) -> AnimationResult:
     """Write the replay of ``run`` to ``path`` (``.gif`` or ``.mp4``, see
     :func:`check_animation_path`) at ``speed`` times real time, ``fps`` frames a
     second (:func:`animation_frames`); returns what was written."""
     from ..foundation.fileio import atomic_write
     from ..foundation.plotting import new_figure
+    from ..sim.geometry import Geometry
     from .figures import draw_map, quatrefoil
-    from .figures._style import run_geometry
 
     suffix = check_animation_path(path)
     frames = animation_frames(run, speed, fps)
+    fps = int(fps)
     if not frames:
         raise ModelError(f"run {run.spec.name} has no samples to animate")
     drones = _lost_drones(run)
     colour = {d: _LOST_COLOURS[i % len(_LOST_COLOURS)] for i, d in enumerate(drones)}
-    geom = run_geometry(run)
+    geom = Geometry(run.spec.map, run.spec.zone_size_m, run.spec.altitude_m)
 
     fig = new_figure(_WIDTH_IN, _HEIGHT_IN, dpi=_DPI)
     status_h = (1.6 + 1.25 * len(drones)) * 9.0 / 72.0
-    ax = fig.add_axes((0.02, (status_h + 0.05) / _HEIGHT_IN, 0.96, 1 - (status_h + 0.1) / _HEIGHT_IN))
+    ax = fig.add_axes(
+        (0.02, (status_h + 0.05) / _HEIGHT_IN, 0.96, 1 - (status_h + 0.1) / _HEIGHT_IN)
+    )
     draw_map(ax, geom, number_size=8.0)
     ax.set_xticks([])
     ax.set_yticks([])
     for side in ax.spines.values():
         side.set_visible(False)
     qf = quatrefoil()
-    pts_per_m = ax.get_window_extent().width / fig.dpi * 72.0 / (ax.get_xlim()[1] - ax.get_xlim()[0])
+    pts_per_m = (
+        ax.get_window_extent().width / fig.dpi * 72.0 / (ax.get_xlim()[1] - ax.get_xlim()[0])
+    )
     icon = max(5.0, 0.8 * run.spec.swarm_spacing_m * pts_per_m)
     first = frames[0]
     swarm_ids = [i for i in range(len(first.positions)) if i not in drones]
@@ -282,13 +285,11 @@ def animate_run(
             text.set_text(line)
 
     fig.canvas.draw()
-    box = ax.get_window_extent()
     x0, y0 = ax.transData.transform((0.0, 0.0))
     x1, y1 = ax.transData.transform((1.0, 1.0))
     height_px = round(fig.bbox.height)
     origin = (float(x0), float(height_px - y0))
     scale = (float(x1 - x0), float(y1 - y0))
-    del box
 
     def produce(tmp: str) -> None:
         import os

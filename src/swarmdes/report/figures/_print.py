@@ -178,6 +178,7 @@ def marker_boxes(fig: Any) -> list[tuple[Any, str]]:
     keeps only the part inside, and one wholly outside is dropped. Legend handles (not
     in an axes) are not markers of the drawing.
     """
+    import numpy as np
     from matplotlib.collections import PathCollection
     from matplotlib.markers import MarkerStyle
     from matplotlib.transforms import Affine2D, Bbox
@@ -203,10 +204,10 @@ def marker_boxes(fig: Any) -> list[tuple[Any, str]]:
                 continue
             paths, sizes = coll.get_paths(), coll.get_transforms()
             offsets = coll.get_offset_transform().transform(coll.get_offsets())
-            widths = coll.get_linewidths()
+            widths = np.atleast_1d(coll.get_linewidth())
             for i, (x, y) in enumerate(offsets):
-                tr = Affine2D(sizes[i % len(sizes)]) if len(sizes) else Affine2D()
-                ext = paths[i % len(paths)].get_extents(tr)
+                size = Affine2D(sizes[i % len(sizes)]) if len(sizes) else Affine2D()
+                ext = paths[i % len(paths)].get_extents(size)
                 rim = float(widths[i % len(widths)]) * px_per_pt / 2 if len(widths) else 0.0
                 box = Bbox.from_extents(
                     x + ext.x0 - rim, y + ext.y0 - rim, x + ext.x1 + rim, y + ext.y1 + rim

@@ -126,7 +126,7 @@ def snapshots_figure(
     pts_per_m = panel_w * 72.0 / (vx1 - vx0)
     # the label strips above and below the map (the OR's letters and number)
     strip = _STRIP_PT / pts_per_m
-    or_x0, or_y0, _or_x1, or_y1 = _or_box(run)
+    _or_x0, or_y0, _or_x1, or_y1 = _or_box(run)
     my0, my1 = vy0, vy1  # the map part of the view
     vy0, vy1 = min(vy0, or_y0 - strip), max(vy1, or_y1 + strip)
     aspect = (vy1 - vy0) / (vx1 - vx0)
