@@ -165,3 +165,21 @@ def test_speed_needs_animate_and_must_be_positive(
     assert code == 2 and "--animate-speed needs --animate" in err
     with pytest.raises(ModelError, match="speed"):
         A.animation_frames(run, speed=0.0)
+
+
+def test_simulate_animate_writes_and_says_so(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    out = tmp_path / "t2s11.gif"
+    argv = ["simulate", "--scenario", "paper-t2-s11", "--backend", "kinematic"]
+    argv += ["--controller", "pid", "--animate", str(out), "--animate-speed", "40", "--json"]
+    code, stdout, err = cli(argv, capsys)
+    assert code == 0
+    summary = json.loads(stdout)  # stdout stays one JSON object
+    assert summary["rejoined"] is True
+    assert err.startswith(f"wrote {out}: ") and " at 10 fps " in err and "40x real time" in err
+    with Image.open(out) as im:
+        # 40 simulated seconds a second at 10 fps: a frame every 4 s, and the last sample
+        assert im.n_frames == math.ceil(summary["sim_seconds"] / 4.0 - 1e-9) + 1
