@@ -12,6 +12,10 @@ The spaces, reward and termination are documented in docs/envs.md; in short:
   switching mode (:data:`swarmdes.recovery.modes.MODES`);
 * ``info["action_mask"]``: ``int8`` array, 1 for the decisions the recovery
   supervisor allows; ``info["rbts_action"]``: the paper's strategy (-1 off it);
+* with ``continuous_state=True`` (kinematic backend only) the observation also holds
+  ``position`` and ``velocity``: ``Box(3)`` each, float32, the lost drone's position
+  (m, world frame, z up) and velocity (m/s);
+* ``info["sim_time_s"]``: simulated seconds since the reset (0 on the event backend);
 * reward: +1 on reaching the OR (terminates), -1 on an unsafe entry (an unsafe zone or
   the NFZ; terminates), -1 on a stall (no event of γ feasible; terminates), -0.01 a
   step otherwise; ``max_steps`` truncates.
@@ -28,7 +32,14 @@ from ..foundation.extras import require
 from ..mission.grid import MapSpec
 from ..recovery.modes import MODES, PRIMARY
 from .render import draw_map
-from .world import BACKENDS, MODE_INDEX, RecoveryWorld, StepOutcome, default_scenarios
+from .world import (
+    BACKENDS,
+    MODE_INDEX,
+    RecoveryWorld,
+    StepOutcome,
+    default_scenarios,
+    make_world,
+)
 
 gym: Any = require("gymnasium", "envs")
 np: Any = require("numpy", "envs")
@@ -38,25 +49,45 @@ _Env: Any = gym.Env
 __all__ = ["SwarmRecoveryEnv", "observation_space_of"]
 
 
-def observation_space_of(spec: MapSpec, num_events: int) -> Any:
-    """The observation space of a map (one lost drone's view)."""
-    return spaces.Dict(
-        {
-            "estimate": spaces.MultiBinary(spec.num_zones + 1),
-            "last_event": spaces.Discrete(num_events + 1),
-            "mode": spaces.Discrete(len(MODES)),
-        }
-    )
+def observation_space_of(spec: MapSpec, num_events: int, continuous: bool = False) -> Any:
+    """The observation space of a map (one lost drone's view), with the continuous part."""
+    parts: dict[str, Any] = {
+        "estimate": spaces.MultiBinary(spec.num_zones + 1),
+        "last_event": spaces.Discrete(num_events + 1),
+        "mode": spaces.Discrete(len(MODES)),
+    }
+    if continuous:
+        from .kinematic import continuous_bounds
+
+        low, high, speed = (np.array(b, dtype=np.float32) for b in continuous_bounds(spec))
+        parts["position"] = spaces.Box(low, high, dtype=np.float32)
+        parts["velocity"] = spaces.Box(-speed, speed, dtype=np.float32)
+    return spaces.Dict(parts)
 
 
-def observe(world: RecoveryWorld) -> dict[str, Any]:
+def observe(world: RecoveryWorld, continuous: bool = False) -> dict[str, Any]:
     """The observation of a world (also used by the PettingZoo environment)."""
     est = np.zeros(world.spec.num_zones + 1, dtype=np.int8)
     for z in world.estimate_zones():
         est[z] = 1
     names = world.event_names()
     last = 0 if world.last_event is None else 1 + names.index(world.last_event)
-    return {"estimate": est, "last_event": last, "mode": MODE_INDEX[world.mode]}
+    obs: dict[str, Any] = {"estimate": est, "last_event": last, "mode": MODE_INDEX[world.mode]}
+    if continuous:
+        pos, vel = world.continuous_state()
+        obs["position"] = np.array(pos, dtype=np.float32)
+        obs["velocity"] = np.array(vel, dtype=np.float32)
+    return obs
+
+
+def check_backend(backend: str, continuous_state: bool, flight_dt: float | None) -> None:
+    """Refuse an unknown backend, or a continuous state or flight step without flight."""
+    if backend not in BACKENDS:
+        raise ModelError(f"backend {backend!r} is not one of {', '.join(BACKENDS)}")
+    if backend != "kinematic" and continuous_state:
+        raise ModelError("continuous_state=True needs backend='kinematic'")
+    if backend != "kinematic" and flight_dt is not None:
+        raise ModelError("flight_dt is a setting of backend='kinematic'")
 
 
 def mask_of(world: RecoveryWorld) -> Any:
@@ -71,8 +102,10 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
 
     ``estimate``/``start``: a fixed scenario; left out, each reset draws a recoverable
     Table I estimate and a start zone in it with the seed. ``reset(options=...)`` may
-    override both (``{"estimate": [1, 2], "start": 2}``). ``backend``: ``event`` (the
-    one of :data:`~swarmdes.envs.world.BACKENDS`).
+    override both (``{"estimate": [1, 2], "start": 2}``). ``backend``: ``event`` or
+    ``kinematic`` (:data:`~swarmdes.envs.world.BACKENDS`); ``continuous_state`` adds
+    the lost drone's position and velocity to the observation (kinematic only);
+    ``flight_dt`` is the kinematic integration step (default 1/48 s).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -85,15 +118,18 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
         backend: str = "event",
         max_steps: int = 200,
         render_mode: str | None = None,
+        continuous_state: bool = False,
+        flight_dt: float | None = None,
     ) -> None:
-        if backend not in BACKENDS:
-            raise ModelError(f"backend {backend!r} is not one of {', '.join(BACKENDS)}")
+        check_backend(backend, continuous_state, flight_dt)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ModelError(f"render_mode {render_mode!r} is not one of rgb_array")
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ModelError(f"max_steps must be a positive integer, got {max_steps!r}")
         self.map = map if map is not None else MapSpec()
         self.backend = backend
+        self.continuous_state = bool(continuous_state)
+        self.flight_dt = flight_dt
         self.max_steps = max_steps
         self.render_mode = render_mode
         self.pool = (
@@ -104,17 +140,21 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
         self.fixed_start = start
         # A probe world fixes the spaces (the game's alphabet is the map's, not the
         # estimate's) and checks the scenario now rather than at the first reset.
-        probe = RecoveryWorld(
+        probe = make_world(
+            backend,
             self.map,
             self.pool[0],
             start if start is not None else self.pool[0][0],
             random.Random(0),
+            flight_dt,
         )
         self.action_names = probe.action_names()
         self.event_names = probe.event_names()
         self.action_space = spaces.Discrete(probe.num_actions)
-        self.observation_space = observation_space_of(self.map, len(self.event_names))
-        self.world = probe
+        self.observation_space = observation_space_of(
+            self.map, len(self.event_names), self.continuous_state
+        )
+        self.world: RecoveryWorld = probe
         self.steps = 0
 
     def reset(
@@ -131,11 +171,16 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
         start = options.get("start", self.fixed_start)
         if start is None or start not in estimate:
             start = estimate[int(rng.integers(len(estimate)))]
-        self.world = RecoveryWorld(
-            self.map, estimate, start, random.Random(int(rng.integers(2**62)))
+        self.world = make_world(
+            self.backend,
+            self.map,
+            estimate,
+            start,
+            random.Random(int(rng.integers(2**62))),
+            self.flight_dt,
         )
         self.steps = 0
-        return observe(self.world), self._info(None)
+        return observe(self.world, self.continuous_state), self._info(None)
 
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """Apply one decision: observation, reward, terminated, truncated, info."""
@@ -145,7 +190,7 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
         self.steps += 1
         truncated = not outcome.done and self.steps >= self.max_steps
         return (
-            observe(self.world),
+            observe(self.world, self.continuous_state),
             outcome.reward,
             outcome.done,
             truncated,
@@ -161,6 +206,7 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
             "zone": w.true_zone(),
             "estimate_zones": sorted(w.estimate_zones()),
             "scenario": {"estimate": list(w.estimate), "start": w.start},
+            "sim_time_s": w.sim_time,
             "events": [] if outcome is None else list(outcome.events),
             "recovered": bool(outcome and outcome.recovered),
             "unsafe": bool(outcome and outcome.unsafe),

@@ -14,6 +14,14 @@ and continues as a patrolling drone (its actions are then ignored; the mask allo
 only 0); one that stalls or enters an unsafe zone is terminated (reward -1). The
 episode ends, every remaining agent terminated, when no drone is in PRIMARY any
 more; ``max_steps`` truncates every agent.
+
+``backend="kinematic"`` flies every lost drone as in ``swarmdes/SwarmRecovery-v0``
+(each in its own world: the lost drones do not see one another, and no separation
+is kept between them); with ``continuous_state=True`` every observation holds
+``position`` and ``velocity``, for a patrolling drone the OR's centre at the transit
+altitude and zero (the patrol itself is not flown here). ``info["sim_time_s"]`` is a
+lost drone's simulated time; one step of the swarm is one decision of each lost drone
+in PRIMARY, so the lost drones' clocks need not agree.
 """
 
 from __future__ import annotations
@@ -25,9 +33,9 @@ from ..des.errors import ModelError
 from ..foundation.extras import require
 from ..mission.grid import MapSpec, ZoneEstimate
 from ..recovery.modes import MODES, NOMINAL, PRIMARY
-from .gym_env import mask_of, observation_space_of, observe
+from .gym_env import check_backend, mask_of, observation_space_of, observe
 from .render import draw_map
-from .world import RecoveryWorld, default_scenarios
+from .world import RecoveryWorld, default_scenarios, make_world
 
 pz: Any = require("pettingzoo", "envs")
 gym: Any = require("gymnasium", "envs")
@@ -54,7 +62,14 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
         map: MapSpec | None = None,
         max_steps: int = 200,
         render_mode: str | None = None,
+        backend: str = "event",
+        continuous_state: bool = False,
+        flight_dt: float | None = None,
     ) -> None:
+        check_backend(backend, continuous_state, flight_dt)
+        self.backend = backend
+        self.continuous_state = bool(continuous_state)
+        self.flight_dt = flight_dt
         if isinstance(drones, bool) or not isinstance(drones, int) or drones < 1:
             raise ModelError(f"drones must be a positive integer, got {drones!r}")
         self.map = map if map is not None else MapSpec()
@@ -75,16 +90,18 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
         else:
             self.pool = default_scenarios(self.map)
         for est in self.pool:  # refuse a non-recoverable estimate now, not at reset
-            RecoveryWorld(self.map, est, est[0], random.Random(0))
+            make_world(backend, self.map, est, est[0], random.Random(0), flight_dt)
         self.lost = lost
         self.max_steps = max_steps
         self.render_mode = render_mode
         self.possible_agents = [f"drone_{i}" for i in range(drones)]
-        probe = RecoveryWorld(self.map, self.pool[0], self.pool[0][0], random.Random(0))
+        probe = make_world(
+            backend, self.map, self.pool[0], self.pool[0][0], random.Random(0), flight_dt
+        )
         self._num_actions = probe.num_actions
         # One space object per agent, returned each time (PettingZoo seeds them).
         self._obs_spaces = {
-            a: observation_space_of(self.map, len(probe.event_names()))
+            a: observation_space_of(self.map, len(probe.event_names()), self.continuous_state)
             for a in self.possible_agents
         }
         self._act_spaces = {a: gym.spaces.Discrete(probe.num_actions) for a in self.possible_agents}
@@ -93,6 +110,15 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
         self.agents: list[str] = []
         self.steps = 0
         self._rng = random.Random()
+        self._patrol_state: tuple[Any, Any] = (None, None)
+        if self.continuous_state:
+            from .kinematic import rest_state
+
+            pos, vel = rest_state(self.map, self.map.or_zone)
+            self._patrol_state = (
+                np.array(pos, dtype=np.float32),
+                np.array(vel, dtype=np.float32),
+            )
 
     def observation_space(self, agent: str) -> Any:
         """The observation space of ``agent`` (one object per agent)."""
@@ -120,31 +146,45 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
                 else self.pool[rng.randrange(len(self.pool))]
             )
             start = est[rng.randrange(len(est))]
-            self.worlds[agent] = RecoveryWorld(
-                self.map, est, start, random.Random(rng.getrandbits(62))
+            self.worlds[agent] = make_world(
+                self.backend,
+                self.map,
+                est,
+                start,
+                random.Random(rng.getrandbits(62)),
+                self.flight_dt,
             )
         return {a: self._observe(a) for a in self.agents}, {a: self._info(a) for a in self.agents}
 
     def _observe(self, agent: str) -> dict[str, Any]:
         w = self.worlds.get(agent)
         if w is not None:
-            return observe(w)
+            return observe(w, self.continuous_state)
         est = np.zeros(self.map.num_zones + 1, dtype=np.int8)
         est[self.map.or_zone] = 1
-        return {"estimate": est, "last_event": 0, "mode": MODES.index(NOMINAL)}
+        obs: dict[str, Any] = {"estimate": est, "last_event": 0, "mode": MODES.index(NOMINAL)}
+        if self.continuous_state:
+            obs["position"], obs["velocity"] = self._patrol_state
+        return obs
 
     def _info(self, agent: str) -> dict[str, Any]:
         w = self.worlds.get(agent)
         if w is None or w.mode != PRIMARY:
             mask = np.zeros(self._num_actions, dtype=np.int8)
             mask[0] = 1
-            return {"action_mask": mask, "lost": w is not None, "rbts_action": 0}
+            return {
+                "action_mask": mask,
+                "lost": w is not None,
+                "rbts_action": 0,
+                "sim_time_s": 0.0 if w is None else w.sim_time,
+            }
         rbts = w.rbts_action()
         return {
             "action_mask": mask_of(w),
             "lost": True,
             "rbts_action": -1 if rbts is None else rbts,
             "zone": w.true_zone(),
+            "sim_time_s": w.sim_time,
         }
 
     def step(

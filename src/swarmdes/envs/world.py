@@ -18,6 +18,12 @@ safe (the fixpoint's guarantee). The paper's strategy, the RBTS supervisor built
 "A Case Study in Recovery of Drones using Discrete-Event Systems", Burns et al.,
 arXiv 2604.21740, Sec. II-B), is exposed as :meth:`RecoveryWorld.rbts_action`.
 
+Backends (:data:`BACKENDS`, docs/envs.md): on ``event`` the plant's choice among the
+feasible events of γ is drawn with the episode's generator and no time passes; on
+``kinematic`` (:mod:`.kinematic`, loaded only when asked for) the lost drone flies
+between two decisions and the geometry senses the event, as in the hybrid loop.
+:func:`make_world` builds either.
+
 This module needs only the standard library; the environments wrap it.
 """
 
@@ -41,6 +47,7 @@ from ..recovery.supervisor import RecoverySupervisor
 __all__ = [
     "BACKENDS",
     "REWARDS",
+    "make_world",
     "default_scenarios",
     "zone_of",
     "StepOutcome",
@@ -48,12 +55,12 @@ __all__ = [
     "MODE_INDEX",
 ]
 
-#: The environments' backends. Only ``event``: one step is one discrete decision and
-#: its observation, and the kinematic backend's continuous state between two
-#: observations is not a function of the decision alone (it needs the whole hybrid
-#: loop of :func:`swarmdes.sim.hybrid.simulate`, seconds per episode instead of
-#: milliseconds), so it is not coupled in; docs/envs.md says so.
-BACKENDS: tuple[str, ...] = ("event",)
+#: The environments' backends. ``event``: one step is one decision and the plant's next
+#: observable event, drawn at random among the feasible events of γ, with no clock.
+#: ``kinematic``: the same decision, then the lost drone flies as a point mass under
+#: the simulation's PID from where it is until the simulation's geometry senses the
+#: next event (:class:`~swarmdes.envs.kinematic.KinematicWorld`); docs/envs.md.
+BACKENDS: tuple[str, ...] = ("event", "kinematic")
 
 #: Reward of each outcome (docs/envs.md): reaching the OR, an unsafe entry (an unsafe
 #: zone or the NFZ), a stall (no event of γ feasible), and the cost of each step.
@@ -228,7 +235,7 @@ class RecoveryWorld:
             enabled = [e for e in range(len(game.events)) if live >> e & 1]
             if not enabled:
                 break
-            e = enabled[self.rng.randrange(len(enabled))]
+            e = self._plant_event(enabled)
             self.state = game.succ[e][self.state]
             fired.append(game.events[e].name)
             if game.events[e].observable:
@@ -251,6 +258,23 @@ class RecoveryWorld:
             self.mode = SECONDARY
         return self._outcome(fired, observed, recovered=recovered, unsafe=unsafe)
 
+    def _plant_event(self, enabled: list[int]) -> int:
+        """The plant's next event among the feasible events of γ (``enabled``, not empty).
+
+        On the event backend, a uniform draw with the episode's generator (its
+        low-level behaviour); the kinematic backend flies to it instead.
+        """
+        return enabled[self.rng.randrange(len(enabled))]
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated seconds since the episode began (0: the event backend has no clock)."""
+        return 0.0
+
+    def continuous_state(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """Position (m) and velocity (m/s) of the lost drone; only a flying backend has them."""
+        raise ModelError("the event backend has no continuous state; use backend='kinematic'")
+
     def _unsafe_now(self) -> bool:
         z = self.true_zone()
         return z == 0 or z in self.unsafe_zones
@@ -264,6 +288,31 @@ class RecoveryWorld:
         stalled: bool = False,
     ) -> StepOutcome:
         return StepOutcome(tuple(fired), observed, recovered, unsafe, stalled)
+
+
+def make_world(
+    backend: str,
+    spec: MapSpec,
+    estimate: Sequence[int],
+    start: int,
+    rng: random.Random,
+    flight_dt: float | None = None,
+) -> RecoveryWorld:
+    """The world of one episode on ``backend`` (one of :data:`BACKENDS`).
+
+    ``flight_dt``: the kinematic backend's integration (and sensing) step in seconds
+    (``None``: :data:`~swarmdes.envs.kinematic.FLIGHT_DT`); the event backend refuses it.
+    """
+    if backend == "event":
+        if flight_dt is not None:
+            raise ModelError("flight_dt is a setting of the kinematic backend")
+        return RecoveryWorld(spec, estimate, start, rng)
+    if backend == "kinematic":
+        # Loaded here: the event backend never imports NumPy or the simulation.
+        from .kinematic import KinematicWorld
+
+        return KinematicWorld(spec, estimate, start, rng, flight_dt=flight_dt)
+    raise ModelError(f"backend {backend!r} is not one of {', '.join(BACKENDS)}")
 
 
 #: The index of each mode in the observation (``MODES`` is the one home of the names).

@@ -1,0 +1,279 @@
+"""The ``kinematic`` backend of the environments: the lost drone flies between decisions.
+
+A :class:`KinematicWorld` is a :class:`~swarmdes.envs.world.RecoveryWorld` whose plant
+is the simulation's: the lost drone is one point mass of
+:class:`~swarmdes.sim.backends.kinematic.KinematicBackend` flown by the position PID
+(:mod:`swarmdes.sim.controllers.pid`) at the hybrid loop's transit altitude and cruise
+speed (the :class:`~swarmdes.sim.scenario.ScenarioSpec` defaults). Each step the agent's
+decision γ is applied to the same discrete game; then the drone flies, from where it
+is, the low-level behaviour of the hybrid loop's lost drone
+(:class:`swarmdes.sim.lost.LostDroneAgent`): to the zone centre, then searching toward
+the border its scan asks for, waiting there, crossing toward the neighbour's centre or
+returning to the centre, into the OR toward the re-entry depth. The event is *sensed*
+from positions with the simulation's :class:`~swarmdes.sim.geometry.Geometry` and its
+thresholds, in the same order as the hybrid loop senses them: a crossing past
+``hysteresis_m`` in every phase, ``b<OR>`` at ``reentry_depth_m`` inside the OR, the
+search ``s_d`` on arrival at the centre (``arrive_tol_m``), the border ``b_d`` within
+``border_detect_m``; the return ``r`` is emitted at once.
+
+The sensed event must be one of γ that the discrete plant allows in its true state,
+else the flight and the game disagree and :class:`ModelError` says so (a bug, never a
+silently wrong episode). Outside the re-entry state ``B<OR>`` at most one event of γ
+is feasible, so the flight senses exactly the event the event backend fires; in
+``B<OR>`` the event backend draws between ``b<OR>`` and the enabled search, while the
+flying drone, on its way into the OR, always senses ``b<OR>`` first, as the hybrid loop
+does (docs/envs.md). The plant makes no random choice here: the episode's generator
+only draws the scenario.
+
+Integration: the backend's step is ``flight_dt`` (default :data:`FLIGHT_DT`, the hybrid
+loop's sensing period 1/48 s, where the hybrid loop integrates at 1/240 s and senses
+every fifth step); sensing happens after every step. tests/envs check that the events
+and verdicts of every Table I start are the same at 1/240 s.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+from ..des.errors import ModelError
+from ..mission.compass import (
+    DIRECTION_VECTORS,
+    NFZ_STATE,
+    RETURN_NAME,
+    border_name,
+    border_state,
+    move_name,
+    next_scan_direction,
+    opposite,
+    or_state,
+    reentry_name,
+    search_name,
+)
+from ..mission.grid import MapSpec
+from ..sim.backends import make_backend
+from ..sim.crazyflie import FlightLimits
+from ..sim.geometry import Geometry
+from ..sim.scenario import ScenarioSpec
+from .world import RecoveryWorld
+
+__all__ = ["FLIGHT_DT", "MAX_FLIGHT_S", "KinematicWorld", "continuous_bounds", "flight_settings", "rest_state"]
+
+#: The default integration and sensing step (s): the hybrid loop's sensing period.
+FLIGHT_DT = 1.0 / 24.0
+
+#: The longest flight of one step (simulated s); a flight that senses nothing by then
+#: is a bug in the coupling, reported as such.
+MAX_FLIGHT_S = 120.0
+
+_np: Any = None
+
+
+def _numpy() -> Any:
+    global _np
+    if _np is None:
+        import numpy
+
+        _np = numpy
+    return _np
+
+
+@lru_cache(maxsize=1)
+def flight_settings() -> ScenarioSpec:
+    """The geometry, thresholds and speeds the drone flies with: the simulation's defaults."""
+    return ScenarioSpec()
+
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class _Geometry(Geometry):
+    """The simulation's geometry with each zone centre computed once (the sensing calls
+    it four times a tick; the formula stays :meth:`Geometry.centre`'s)."""
+
+    def __post_init__(self) -> None:
+        centres = {z: Geometry.centre(self, z) for z in self.map.zones}
+        object.__setattr__(self, "_centres", centres)
+
+    def centre(self, zone: int) -> tuple[float, float]:
+        c: tuple[float, float] = self._centres[zone]  # type: ignore[attr-defined]
+        return c
+
+
+def continuous_bounds(spec: MapSpec) -> tuple[Vec3, Vec3, Vec3]:
+    """Bounds of the continuous observation: position low, position high, speed per axis.
+
+    The drone flies inside the grid and less than one zone beyond it (a crossing into
+    the NFZ is sensed ``hysteresis_m`` past the edge, and the episode ends), between
+    the ground and twice the transit altitude, within the plant's speed box (the
+    cruise speed horizontally, ``FlightLimits.max_speed_z`` vertically), plus 1 %.
+    """
+    fs = flight_settings()
+    s = fs.zone_size_m
+    top = 2.0 * (fs.altitude_m + fs.transit_climb_m)
+    vz = FlightLimits().max_speed_z
+    return (
+        (-s, -s, 0.0),
+        ((spec.cols + 1) * s, (spec.rows + 1) * s, top),
+        (fs.cruise_speed_mps * 1.01, fs.cruise_speed_mps * 1.01, vz * 1.01),
+    )
+
+
+def rest_state(spec: MapSpec, zone: int) -> tuple[Vec3, Vec3]:
+    """Position and velocity of a drone at rest over ``zone``'s centre at transit altitude."""
+    fs = flight_settings()
+    x, y = Geometry(spec, fs.zone_size_m, fs.altitude_m).centre(zone)
+    return (x, y, fs.altitude_m + fs.transit_climb_m), (0.0, 0.0, 0.0)
+
+
+class KinematicWorld(RecoveryWorld):
+    """One lost drone's episode with a flying plant (see the module docstring).
+
+    The drone starts at rest over the centre of its start zone at the transit altitude
+    (where the hybrid loop relocates a lost drone). ``flight_dt`` is the integration
+    step in seconds (``None``: :data:`FLIGHT_DT`); the PID needs it below 0.1 s.
+    """
+
+    def __init__(
+        self,
+        spec: MapSpec,
+        estimate: Sequence[int],
+        start: int,
+        rng: random.Random,
+        flight_dt: float | None = None,
+    ) -> None:
+        super().__init__(spec, estimate, start, rng)
+        if start in self.unsafe_zones:
+            raise ModelError(f"start zone {start} is unsafe: the kinematic drone would drift out")
+        dt = FLIGHT_DT if flight_dt is None else flight_dt
+        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0.0 < dt <= 0.1:
+            raise ModelError(f"flight_dt must be in (0, 0.1] s, got {flight_dt!r}")
+        np = _numpy()
+        fs = flight_settings()
+        self.settings = fs
+        self.geo = _Geometry(spec, fs.zone_size_m, fs.altitude_m)
+        self.dt = float(dt)
+        self.backend = make_backend(
+            "kinematic", 1, "pid", limits=FlightLimits(max_speed_xy=fs.cruise_speed_mps), dt=dt
+        )
+        self.altitude = fs.altitude_m + fs.transit_climb_m
+        self.zone = start
+        self.target = self.geo.centre(start)
+        self.phase = "roam"
+        self.direction: str | None = None
+        self._setpoint = np.array([[self.target[0], self.target[1], self.altitude]])
+        self._state = self.backend.reset(self._setpoint.copy())
+        self._ticks = 0
+        self._b_or = border_state(spec.or_zone)
+        self._the_or = or_state(spec.or_zone)
+        self._reentry = reentry_name(spec.or_zone)
+        self._max_ticks = int(MAX_FLIGHT_S / self.dt)
+        self._gamma = 0
+
+    # -- the continuous state -------------------------------------------------------------
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated seconds since the episode began."""
+        return self._ticks * self.dt
+
+    def continuous_state(self) -> tuple[Vec3, Vec3]:
+        p = self._state.positions[0]
+        v = self._state.velocities[0]
+        return (
+            (float(p[0]), float(p[1]), float(p[2])),
+            (float(v[0]), float(v[1]), float(v[2])),
+        )
+
+    # -- the plant's turn: fly until the geometry senses an event -------------------------
+
+    def _plant_event(self, enabled: list[int]) -> int:
+        game = self.game
+        allowed = {game.events[e].name: e for e in enabled}
+        # γ's names: what the drone's supervisor enables (lost.py's ``enabled``).
+        gamma = {ev.name for i, ev in enumerate(game.events) if self._gamma >> i & 1}
+        gm, ge, gd = (str(c) for c in game.states[self.state])
+        for _ in range(self._max_ticks):
+            pos = self._state.positions
+            sensed = self._sense(float(pos[0, 0]), float(pos[0, 1]), gamma, gm, ge, gd)
+            if sensed is not None:
+                if sensed not in allowed:
+                    raise ModelError(
+                        f"the flight sensed {sensed} in zone {self.zone}, which the plant "
+                        f"does not allow in {game.states[self.state]} under this decision"
+                    )
+                return allowed[sensed]
+            self._state = self.backend.step(self._setpoint)
+            self._ticks += 1
+        raise ModelError(
+            f"the kinematic drone sensed nothing in {MAX_FLIGHT_S:g} s "
+            f"(phase {self.phase}, zone {self.zone}, state {game.states[self.state]})"
+        )
+
+    def step(self, action: int) -> Any:
+        self._gamma = self.action_mask_bits(action)
+        return super().step(action)
+
+    def _go(self, target: tuple[float, float], phase: str) -> None:
+        self.target = target
+        self.phase = phase
+        self._setpoint[0, 0], self._setpoint[0, 1] = target
+
+    def _sense(
+        self, x: float, y: float, gamma: set[str], gm: str, ge: str, gd: str
+    ) -> str | None:
+        """The event the geometry produces at (x, y), if any, and the next behaviour.
+
+        The rules and their order are :meth:`swarmdes.sim.lost.LostDroneAgent._primary`'s
+        (crossings first, in every phase; then the re-entry; then the phase's own event);
+        ``gm, ge, gd`` is the plant's true state, which no flight changes.
+        """
+        geo, fs = self.geo, self.settings
+        if gm not in (self._b_or, self._the_or, NFZ_STATE):
+            d = geo.crossed(self.zone, x, y, fs.hysteresis_m)
+            if d is not None:
+                nb = self.spec.neighbour(self.zone, d)
+                if nb is not None:
+                    self.zone = nb
+                    if nb == self.spec.or_zone:
+                        inside = geo.border_point(nb, opposite(d), fs.reentry_depth_m * 2)
+                        self._go(inside, "enter")
+                    else:
+                        self._go(geo.centre(nb), "enter")
+                return move_name(d)
+        if gm == self._b_or:
+            if geo.depth_inside(self.spec.or_zone, x, y) >= fs.reentry_depth_m:
+                return self._reentry
+            return None
+        if self.phase in ("roam", "enter", "return"):
+            if Geometry.distance((x, y), self.target) > fs.arrive_tol_m:
+                return None
+            self.phase = "roam"
+            d = next_scan_direction(gd) if ge == "R" else None
+            if d is not None and search_name(d) in gamma:
+                self.direction = d
+                self._go(geo.border_point(self.zone, d, fs.border_detect_m * 0.5), "search")
+                return search_name(d)
+            return None
+        d = self.direction
+        assert d is not None
+        if self.phase == "search":
+            if geo.border_distance(self.zone, d, x, y) <= fs.border_detect_m:
+                self.phase = "border"
+                return border_name(d)
+            return None
+        if self.phase == "border":
+            if move_name(d) in gamma:
+                cx, cy = geo.centre(self.zone)
+                ux, uy = DIRECTION_VECTORS[d]
+                size = fs.zone_size_m
+                self._go((cx + ux * size, cy + uy * size), "cross")
+            elif RETURN_NAME in gamma:
+                self._go(geo.centre(self.zone), "return")
+                return RETURN_NAME
+        return None  # crossing: the crossing check above senses it
+
