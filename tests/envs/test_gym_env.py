@@ -102,7 +102,7 @@ def test_bad_arguments_are_one_line_errors() -> None:
     with pytest.raises(ModelError, match="not recoverable"):
         SwarmRecoveryEnv(estimate=(1, 2, 3, 4, 5))
     with pytest.raises(ModelError, match="backend"):
-        SwarmRecoveryEnv(backend="kinematic")
+        SwarmRecoveryEnv(backend="pybullet")
     with pytest.raises(ModelError, match="max_steps"):
         SwarmRecoveryEnv(max_steps=0)
 

@@ -128,9 +128,7 @@ def _run(env: SwarmRecoveryEnv, policy: str, episodes: int, seed: int) -> Baseli
                 truncated += bool(trunc)
                 sim_seconds += float(info["sim_time_s"])
                 break
-    return BaselineRow(
-        policy, episodes, recovered, unsafe, stalled, truncated, steps, sim_seconds
-    )
+    return BaselineRow(policy, episodes, recovered, unsafe, stalled, truncated, steps, sim_seconds)
 
 
 def run_baselines(

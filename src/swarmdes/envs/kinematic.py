@@ -60,7 +60,14 @@ from ..sim.geometry import Geometry
 from ..sim.scenario import ScenarioSpec
 from .world import RecoveryWorld
 
-__all__ = ["FLIGHT_DT", "MAX_FLIGHT_S", "KinematicWorld", "continuous_bounds", "flight_settings", "rest_state"]
+__all__ = [
+    "FLIGHT_DT",
+    "MAX_FLIGHT_S",
+    "KinematicWorld",
+    "continuous_bounds",
+    "flight_settings",
+    "rest_state",
+]
 
 #: The default integration and sensing step (s): the hybrid loop's sensing period.
 FLIGHT_DT = 1.0 / 24.0
@@ -223,9 +230,7 @@ class KinematicWorld(RecoveryWorld):
         self.phase = phase
         self._setpoint[0, 0], self._setpoint[0, 1] = target
 
-    def _sense(
-        self, x: float, y: float, gamma: set[str], gm: str, ge: str, gd: str
-    ) -> str | None:
+    def _sense(self, x: float, y: float, gamma: set[str], gm: str, ge: str, gd: str) -> str | None:
         """The event the geometry produces at (x, y), if any, and the next behaviour.
 
         The rules and their order are :meth:`swarmdes.sim.lost.LostDroneAgent._primary`'s
@@ -276,4 +281,3 @@ class KinematicWorld(RecoveryWorld):
                 self._go(geo.centre(self.zone), "return")
                 return RETURN_NAME
         return None  # crossing: the crossing check above senses it
-
