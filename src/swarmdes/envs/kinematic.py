@@ -25,10 +25,12 @@ flying drone, on its way into the OR, always senses ``b<OR>`` first, as the hybr
 does (docs/envs.md). The plant makes no random choice here: the episode's generator
 only draws the scenario.
 
-Integration: the backend's step is ``flight_dt`` (default :data:`FLIGHT_DT`, the hybrid
-loop's sensing period 1/48 s, where the hybrid loop integrates at 1/240 s and senses
-every fifth step); sensing happens after every step. tests/envs check that the events
-and verdicts of every Table I start are the same at 1/240 s.
+Integration: the backend's step is ``flight_dt`` (default :data:`FLIGHT_DT`, 1/24 s;
+the hybrid loop integrates at 1/240 s and senses at 48 Hz); the geometry senses after
+every step. Every Table I start, under the RBTS and under masked-random decisions,
+gives the same events and verdicts at 1/240 s, 1/48 s, 1/24 s, 0.05 s and 0.1 s, its
+simulated time within about 1 s of 1/240 s's at 1/24 s (docs/envs.md; tests/envs
+check the longest start).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from functools import lru_cache
 from typing import Any
 
 from ..des.errors import ModelError
+from ..foundation.extras import require
 from ..mission.compass import (
     DIRECTION_VECTORS,
     NFZ_STATE,
@@ -60,6 +63,8 @@ from ..sim.geometry import Geometry
 from ..sim.scenario import ScenarioSpec
 from .world import RecoveryWorld
 
+np: Any = require("numpy", "envs")
+
 __all__ = [
     "FLIGHT_DT",
     "MAX_FLIGHT_S",
@@ -69,23 +74,13 @@ __all__ = [
     "rest_state",
 ]
 
-#: The default integration and sensing step (s): the hybrid loop's sensing period.
+#: The default integration and sensing step (s): every other sensing instant of the
+#: hybrid loop; the PID's velocity gain times it is 1/3 (docs/envs.md, integration).
 FLIGHT_DT = 1.0 / 24.0
 
 #: The longest flight of one step (simulated s); a flight that senses nothing by then
 #: is a bug in the coupling, reported as such.
 MAX_FLIGHT_S = 120.0
-
-_np: Any = None
-
-
-def _numpy() -> Any:
-    global _np
-    if _np is None:
-        import numpy
-
-        _np = numpy
-    return _np
 
 
 @lru_cache(maxsize=1)
@@ -159,7 +154,6 @@ class KinematicWorld(RecoveryWorld):
         dt = FLIGHT_DT if flight_dt is None else flight_dt
         if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0.0 < dt <= 0.1:
             raise ModelError(f"flight_dt must be in (0, 0.1] s, got {flight_dt!r}")
-        np = _numpy()
         fs = flight_settings()
         self.settings = fs
         self.geo = _Geometry(spec, fs.zone_size_m, fs.altitude_m)
