@@ -119,6 +119,23 @@ def test_the_checker_sees_small_fonts_and_overlaps() -> None:
     assert any(i.startswith("font 5 pt") for i in issues)
 
 
+def test_the_checker_sees_the_circle_around_a_number() -> None:
+    """Numbered circles (the trajectory figure's crossings) overlap when their circles
+    do, though their digits do not: the checker measures the circle."""
+    from swarmdes.foundation.plotting import new_figure
+
+    fig = new_figure(3.5, 2.0)
+    ax = fig.add_axes((0.1, 0.1, 0.8, 0.8))
+    ax.set_axis_off()
+    circle = {"boxstyle": "circle,pad=0.4", "fc": "white"}
+    ax.text(0.5, 0.5, "6", fontsize=8, ha="center", va="center", bbox=circle)
+    ax.text(0.545, 0.5, "7", fontsize=8, ha="center", va="center", bbox=circle)
+    assert P.text_issues(fig) == ["overlap: '6' and '7'"]
+    for t in ax.texts:
+        t.set_bbox(None)
+    assert P.text_issues(fig) == []
+
+
 def test_the_checker_sees_markers_over_labels() -> None:
     from swarmdes.foundation.plotting import new_figure
 

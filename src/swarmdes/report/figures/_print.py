@@ -131,6 +131,20 @@ def smallest_pt(t: Any) -> float:
     return size
 
 
+def text_extent(t: Any, renderer: Any) -> Any:
+    """The drawn box of text ``t`` in display pixels: its glyphs and, when it has one,
+    its bbox patch (a numbered circle is as large as its circle, not its digits).
+    ``Text.get_window_extent`` alone covers the glyphs only."""
+    from matplotlib.transforms import Bbox
+
+    bb = t.get_window_extent(renderer)
+    patch = t.get_bbox_patch()
+    if patch is None:
+        return bb
+    t.update_bbox_position_size(renderer)
+    return Bbox.union([bb, patch.get_window_extent(renderer)])
+
+
 def text_issues(fig: Any, min_pt: float = MIN_FONT_PT, slack_px: float = 0.5) -> list[str]:
     """What makes ``fig`` illegible at its own size: small fonts (a subscript counts at
     its own size, :func:`smallest_pt`), overlapping labels, text outside the figure.
@@ -151,7 +165,7 @@ def text_issues(fig: Any, min_pt: float = MIN_FONT_PT, slack_px: float = 0.5) ->
         label = t.get_text().replace("\n", " ")[:40]
         if size < min_pt - 1e-6:
             issues.append(f"font {size:g} pt < {min_pt:g} pt: {label!r}")
-        bb = t.get_window_extent(renderer)
+        bb = text_extent(t, renderer)
         if bb.x0 < -1 or bb.y0 < -1 or bb.x1 > fw + 1 or bb.y1 > fh + 1:
             issues.append(f"outside the figure: {label!r}")
         boxes.append((bb, label))
@@ -240,7 +254,7 @@ def marker_issues(fig: Any, slack_px: float = 0.5) -> list[str]:
     marks = marker_boxes(fig)
     issues = []
     for t in _texts(fig):
-        a = t.get_window_extent(renderer)
+        a = text_extent(t, renderer)
         label = t.get_text().replace("\n", " ")[:40]
         for b, name in marks:
             if (
@@ -269,7 +283,7 @@ def declutter(fig: Any, movable: list[Any], step_pt: float = 4.0, rings: int = 6
     fig.canvas.draw()
     renderer = fig.canvas.get_renderer()
     others = [t for t in _texts(fig) if not any(t is m for m in movable)]
-    fixed = [t.get_window_extent(renderer) for t in others]
+    fixed = [text_extent(t, renderer) for t in others]
     px_per_pt = fig.dpi / 72.0
     offsets = [(0.0, 0.0)]
     for ring in range(1, rings + 1):
@@ -286,7 +300,7 @@ def declutter(fig: Any, movable: list[Any], step_pt: float = 4.0, rings: int = 6
         for ox, oy in offsets:
             nx, ny = trans.inverted().transform((ax0 + ox * px_per_pt, ay0 + oy * px_per_pt))
             t.set_position((nx, ny))
-            bb = t.get_window_extent(renderer)
+            bb = text_extent(t, renderer)
             cost = sum(_overlap_area(bb, f) for f in fixed)
             out = _overlap_area(bb, inside)
             cost += bb.width * bb.height - out
@@ -295,7 +309,7 @@ def declutter(fig: Any, movable: list[Any], step_pt: float = 4.0, rings: int = 6
             if cost <= 0:
                 break
         t.set_position(best)
-        fixed.append(t.get_window_extent(renderer))
+        fixed.append(text_extent(t, renderer))
 
 
 def fit_print(fig: Any, stem: str | Path, width_in: float) -> list[Path]:

@@ -350,7 +350,8 @@ def gm_figure(
                 radius[dst],
                 style,
                 events_tex(evs),
-                label_shift=0.3,
+                # the single-column figure's larger text needs the label further out
+                label_shift=0.6 if single else 0.3,
                 label_side=-1.0,
             )
             continue
