@@ -461,3 +461,207 @@ def test_indexed_variables_inside_foreach() -> None:
             f"q{{cnt[{n}]=0}}",
             {f"q{{cnt[{n}]=0}}", f"q{{cnt[{n}]=1}}"},
         )
+
+
+# --- hostile input: each of these once ended in a traceback, ran away or read wrongly --
+
+
+def const(name: str, expr: str) -> str:
+    return (
+        f'<ConstantAlias Name="{name}"><ConstantAliasExpression>{expr}'
+        "</ConstantAliasExpression></ConstantAlias>"
+    )
+
+
+def constants(*aliases: str) -> str:
+    return f"<ConstantAliasList>{''.join(aliases)}</ConstantAliasList>"
+
+
+ONE = comp("PLANT", "P", node("s", initial=True), "")
+
+
+def foreach(index: str, rng: str, body: str) -> str:
+    return (
+        f'<ForeachComponent Name="{index}">{rng}<ComponentList>{body}</ComponentList>'
+        "</ForeachComponent>"
+    )
+
+
+def nested(depth: int) -> str:
+    expr = i("x")
+    for _ in range(depth):
+        expr = u("-", expr)
+    return expr
+
+
+ENUM = (
+    "<EnumSetExpression>"
+    + i("x")  # an atom named like the variable itself: 'x == x' would mean two things
+    + i("y")
+    + "</EnumSetExpression>"
+)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        # 3,000 nested operators: a RecursionError before the nesting limit
+        (
+            BUFFER.replace(b("<", i("x"), c(2)), b("<", nested(3000), c(2))),
+            "elements nested more than 200 deep (<UnaryExpression>)",
+        ),
+        # a variable over 0..1000000000 filled the memory building its values first
+        (
+            BUFFER.replace(b("..", c(0), c(2)), b("..", c(0), c(10**9))),
+            "asks for 1,000,000,001 states",
+        ),
+        (
+            module(ev("e", rng=b("..", c(0), c(10**9))), ONE),
+            "asks for 1,000,000,001 states",
+        ),
+        (
+            module(PUT, foreach("k", b("..", c(0), c(10**9)), ONE)),
+            "asks for 1,000,000,001 states",
+        ),
+        # two event index ranges of 0..999 each: the product is counted before it is built
+        (
+            module(
+                ev("e", rng=b("..", c(0), c(999)) + b("..", c(0), c(999))),
+                ONE,
+            ),
+            "asks for 1,000,000 events",
+        ),
+        # nested foreach blocks: a million components, built one by one, ran for minutes
+        (
+            module(
+                PUT,
+                foreach(
+                    "j",
+                    b("..", c(0), c(999)),
+                    foreach(
+                        "k",
+                        b("..", c(0), c(999)),
+                        comp("PLANT", "", node("s", True), "", ident=i("C", i("j"), i("k"))),
+                    ),
+                ),
+            ),
+            "the foreach blocks expand to more than 1,000,000 elements",
+        ),
+        # even with an empty body, every iteration costs
+        (
+            module(
+                PUT,
+                ONE
+                + foreach(
+                    "j",
+                    b("..", c(0), c(999_999)),
+                    foreach("k", b("..", c(0), c(999_999)), ""),
+                ),
+            ),
+            "the foreach blocks expand to more than 1,000,000 elements",
+        ),
+        # constants squaring each other grew without end (digits doubling each time)
+        (
+            module(
+                PUT,
+                ONE,
+                before=constants(
+                    const("A0", c(10**17)),
+                    *(const(f"A{k + 1}", b("*", i(f"A{k}"), i(f"A{k}"))) for k in range(40)),
+                ),
+            ),
+            "integer overflow: '*' leaves the 64-bit range",
+        ),
+        # a marking predicate that divides by zero: an ExprError (no SwarmdesError) escaped
+        (
+            BUFFER.replace(
+                b("==", i("x"), c(0)) + "</VariableMarking>",
+                b("==", b("/", c(1), i("x")), c(0)) + "</VariableMarking>",
+            ),
+            "division by zero (1 / 0)",
+        ),
+        # aliases doubling each other: 2**40 labels
+        (
+            BUFFER.replace(
+                "</EventDeclList>",
+                "</EventDeclList><EventAliasList>"
+                + "".join(
+                    f'<EventAlias Name="A{k}"><EventListExpression><EventList>'
+                    + (i("put") * 2 if k == 0 else i(f"A{k - 1}") * 2)
+                    + "</EventList></EventListExpression></EventAlias>"
+                    for k in range(40)
+                )
+                + "</EventAliasList>",
+            ),
+            "limit 'events'",
+        ),
+        # an alias named like a proposition
+        (
+            BUFFER.replace(
+                "</EventDeclList>",
+                '</EventDeclList><EventAliasList><EventAlias Name=":accepting">'
+                "<EventListExpression><EventList>"
+                + i("get")
+                + "</EventList></EventListExpression></EventAlias></EventAliasList>",
+            ),
+            "event alias ':accepting' clashes with an earlier name",
+        ),
+        # an enumeration atom named like a variable or a constant read silently as that
+        (
+            BUFFER.replace(b("..", c(0), c(2)), ENUM),
+            "enumeration atom 'x' is also the name of a constant, foreach index or variable",
+        ),
+        (
+            BUFFER.replace(b("..", c(0), c(2)), ENUM.replace('"x"', '"N"')).replace(
+                "<EventDeclList>", constants(const("N", c(5))) + "<EventDeclList>"
+            ),
+            "enumeration atom 'N' is also the name",
+        ),
+        # a component named like the unfolding of two that share a variable
+        (
+            SHARED.replace(
+                "</ComponentList>",
+                comp("PLANT", "P1||P2", node("s", True), "") + "</ComponentList>",
+            ),
+            "component 'P1||P2' is defined twice after unfolding",
+        ),
+    ],
+)
+def test_hostile_modules_are_refused_quickly_naming_the_line(text: str, message: str) -> None:
+    with pytest.raises(FormatError) as err:
+        read(text)
+    assert message in err.value.message
+    assert err.value.path == "t.wmod" and err.value.line is not None
+
+
+def test_many_variables_stop_at_the_state_budget_quickly() -> None:
+    # 30 variables of 0..1000 (1001**30 valuations): the unfolding is reachable-only and
+    # stops at the budget; 30 variables of 0..999999 are refused before any is built.
+    acts = "".join(b("+=", i(f"v{k}"), c(1)) for k in range(30))
+    body = comp(
+        "PLANT",
+        "P",
+        node("s", True),
+        edge("s", "s", i("put"), "", acts) + edge("s", "s", i("get"), "", b("-=", i("v0"), c(1))),
+    )
+
+    def variables(top: int) -> str:
+        return "".join(
+            var(f"v{k}", b("..", c(0), c(top)), b("==", i(f"v{k}"), c(0))) for k in range(30)
+        )
+
+    with pytest.raises(FormatError, match="limit 'states'"):
+        read(module(PUT + GET, variables(1000) + body), ReadLimits(states=2000))
+    with pytest.raises(FormatError, match="asks for 2,000,000 states"):
+        read(module(PUT + GET, variables(999_999) + body))
+
+
+def test_odd_but_valid_ranges_and_guards_read_as_written() -> None:
+    # an empty foreach range expands to nothing; an always-false guard leaves the
+    # initial state alone; a negative range is a range like any other
+    assert read(module(PUT, ONE + foreach("k", b("..", c(3), c(1)), ONE.replace("P", "Q"))))
+    ((_, a),) = read(BUFFER.replace(b("<", i("x"), c(2)), c(0)))
+    assert {str(s) for s in a.states} == {"S{x=0}"}
+    neg = BUFFER.replace(b("..", c(0), c(2)), b("..", u("-", c(2)), c(0)))
+    ((_, a),) = read(neg)
+    assert a.num_states == 1  # from x = 0, put (x < 2) leaves the range -2..0

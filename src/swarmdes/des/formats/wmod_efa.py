@@ -111,6 +111,17 @@ def unfold_module(reader: ModuleReader) -> list[tuple[str, Automaton]]:
                 reader.variables[shared].line,
             )
         out.append((c.kind, unfold(reader, members, list(variables))))
+    seen: dict[str, str] = {}
+    for kind, automaton in out:
+        # components sharing variables come out as one automaton 'A||B', which a
+        # component of that very name would otherwise silently duplicate
+        if automaton.name in seen:
+            raise reader.err(
+                f"component {automaton.name!r} is defined twice after unfolding "
+                "(components sharing variables are named after all of them, joined by '||')",
+                next(c.line for c in comps if c.name == automaton.name.split("||")[0]),
+            )
+        seen[automaton.name] = kind
     return out
 
 
@@ -268,11 +279,14 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     if len(set(names)) != len(names):
         raise reader.err(f"component {name!r}: unfolded state names collide", line0)
     marked = set()
-    for (locs, vals), sname in zip(order, names, strict=True):
-        if all(loc in marked_locs[k] for k, loc in enumerate(locs)) and all(
-            fn((vals[i],)) for i, fn in markings
-        ):
-            marked.add(sname)
+    try:
+        for (locs, vals), sname in zip(order, names, strict=True):
+            if all(loc in marked_locs[k] for k, loc in enumerate(locs)) and all(
+                fn((vals[i],)) for i, fn in markings
+            ):
+                marked.add(sname)
+    except ExprError as e:  # a marking predicate that divides by zero, compares atoms...
+        raise FormatError(e.message, where, e.line) from None
     try:
         return Automaton(
             name,

@@ -19,6 +19,8 @@ atoms (strings) and, for ``a..b``, Python ``range`` objects. Operators (Waters'
 operator table, as its files write them): ``+ - * / %`` (integer division and
 remainder, rounding toward zero), ``== != < <= > >=``, ``& |`` (also ``&& ||``), unary
 ``-`` and ``!``, and ``..``. Primed variables (``x'``) and function calls are refused.
+Integers are 64-bit: a result outside ``-2**63 .. 2**63-1`` is refused naming its line
+(so constants that square each other stop at once instead of growing without end).
 """
 
 from __future__ import annotations
@@ -46,6 +48,9 @@ __all__ = [
 ]
 
 Value = int | str | range
+
+INT_MIN, INT_MAX = -(2**63), 2**63 - 1
+"""The integers an expression may compute (64-bit, the widest any DES tool uses)."""
 
 
 class ExprError(Exception):
@@ -193,6 +198,12 @@ def _int(value: Value, what: str, line: int) -> int:
     return value
 
 
+def _bounded(value: int, what: str, line: int) -> int:
+    if not INT_MIN <= value <= INT_MAX:
+        raise ExprError(f"integer overflow: {what} leaves the 64-bit range", line)
+    return value
+
+
 def identifier_name(ident: Ident, constants: Lookup) -> str:
     """The full name of ``ident``: ``name`` or ``name[v1][v2]`` with the indices
     evaluated over constants only."""
@@ -232,7 +243,7 @@ def compile_expr(expr: Expr, lookup: Lookup) -> Callable[[Sequence[Value]], Valu
         arg = compile_expr(expr.arg, lookup)
         line = expr.line
         if expr.op == "-":
-            return lambda vals: -_int(arg(vals), "unary -", line)
+            return lambda vals: _bounded(-_int(arg(vals), "unary -", line), "unary -", line)
         return lambda vals: 0 if _int(arg(vals), "!", line) else 1
     left = compile_expr(expr.left, lookup)
     right = compile_expr(expr.right, lookup)
@@ -277,13 +288,13 @@ def _binary(
     }
     if op in table:
         fn = table[op]
-        return lambda v: fn(*ints(v))
+        return lambda v: _bounded(fn(*ints(v)), repr(op), line)
 
     def divide(v: Sequence[Value]) -> Value:
         a, b = ints(v)
         if b == 0:
             raise ExprError(f"division by zero ({a} {op} 0)", line)
         q = abs(a) // abs(b) * (1 if (a >= 0) == (b >= 0) else -1)  # toward zero, as Java
-        return q if op == "/" else a - q * b
+        return _bounded(q, repr(op), line) if op == "/" else a - q * b
 
     return divide

@@ -99,6 +99,8 @@ class ModuleReader:
         self.aliases: dict[str, list[str]] = {}
         self.variables: dict[str, Variable] = {}
         self.components: list[Component] = []
+        self.atoms: dict[str, str] = {}  # enumeration atom -> the variable declaring it
+        self.variable_values = 0  # the values of every variable's range, together
 
     def err(self, message: str, node: XmlNode | int | None) -> FormatError:
         line = node if isinstance(node, int) or node is None else node.line
@@ -154,6 +156,8 @@ class ModuleReader:
                 v = evaluate(expr, self.lookup_in(scope))
                 if not isinstance(v, range):
                     raise ExprError(f"{what} must be a range such as 0..3, got {v!r}", node.line)
+                # counted before it is built: 0..1000000000 must not fill the memory first
+                self.limits.check("states", max(0, v.stop - v.start), self.where, node.line)
                 values = tuple(v)
         except ExprError as e:
             raise self.err(e.message, e.line) from None
@@ -199,6 +203,7 @@ class ModuleReader:
             for child in root.parts():
                 if child.tag == tag:
                     reader(child)
+        self.check_expansion(root)
         comp_lists = [c for c in root.parts() if c.tag == "ComponentList"]
         if not comp_lists:
             raise self.err("missing <ComponentList>", root)
@@ -213,6 +218,57 @@ class ModuleReader:
                 )
             names[comp.name] = comp.line
         return root.attrs.get("Name", ""), unfold_module(self)
+
+    def check_expansion(self, root: XmlNode) -> None:
+        """Count the elements the foreach blocks expand to, stopping at the states limit,
+        before anything is built: nested blocks multiply (``0..999`` inside ``0..999`` is
+        a million components), and even empty bodies cost an iteration each."""
+        limit = self.limits.states
+        static: dict[int, tuple[int, bool]] = {}  # id -> (elements, holds a foreach)
+        total = 0
+
+        def measure(node: XmlNode) -> tuple[int, bool]:
+            key = id(node)
+            if key not in static:
+                size, loops = 1, node.tag in _FOREACH
+                for child in node.parts():
+                    n, f = measure(child)
+                    size, loops = size + n, loops or f
+                static[key] = (size, loops)
+            return static[key]
+
+        def walk(node: XmlNode, scope: dict[str, Value]) -> None:
+            nonlocal total
+            size, loops = measure(node)
+            if not loops:
+                total += size
+            elif node.tag in _FOREACH:
+                index, parts = node.attrs.get("Name"), node.parts()
+                if not index or not parts:
+                    raise self.err(f"<{node.tag}> needs a Name and a range", node)
+                values = self.span(parts[0], scope, f"the range of foreach {index!r}")
+                total += 1 + len(values)
+                for v in values:
+                    inner = {**scope, index: v}
+                    for part in parts[1:]:
+                        walk(part, inner)
+                    if total > limit:
+                        break
+            else:
+                total += 1
+                for child in node.parts():
+                    walk(child, scope)
+            if total > limit:
+                raise self.err(
+                    f"the foreach blocks expand to more than {limit:,} elements (limit "
+                    f"'states'; raise it with SWARMDES_MAX_STATES=N or "
+                    f"limits=ReadLimits(states=N))",
+                    node,
+                )
+
+        for child in root.parts():
+            if child.tag != "ConstantAliasList":
+                walk(child, dict(self.constants))
 
     def read_constants(self, node: XmlNode) -> None:
         for alias in node.parts():
@@ -242,8 +298,8 @@ class ModuleReader:
                     raise self.unsupported(child, f"event {name!r}")
                 for rng in child.parts():
                     values = self.span(rng, self.constants, f"an index range of event {name!r}")
+                    self.limits.check("events", len(names) * len(values), self.where, rng.line)
                     names = [f"{n}[{v}]" for n in names for v in values]
-                    self.limits.check("events", len(names), self.where, rng.line)
             obs_text = decl.attrs.get("Observable", "true")
             if obs_text not in ("true", "false", "1", "0"):
                 raise self.err(
@@ -273,7 +329,7 @@ class ModuleReader:
             bodies = [p for p in alias.parts() if p.tag == "EventListExpression"]
             if not name or len(bodies) != 1:
                 raise self.err("<EventAlias> needs a Name and an <EventListExpression>", alias)
-            if name in self.aliases or name in self.events:
+            if name in self.aliases or name in self.events or name in self.propositions:
                 raise self.err(f"event alias {name!r} clashes with an earlier name", alias)
             items = [
                 c for p in bodies[0].parts() for c in (p.parts() if p.tag == "EventList" else [p])
@@ -304,6 +360,9 @@ class ModuleReader:
                 out += [(n, item) for n in self.aliases[name]]
             else:
                 out.append((name, item))
+            # a label list names each event at most once: nested foreach blocks or
+            # aliases doubling each other stop here, not after billions of labels
+            self.limits.check("events", len(out), self.where, item.line)
         return out
 
     # --- components ---------------------------------------------------------------
@@ -327,7 +386,24 @@ class ModuleReader:
         ranges = [c.parts() for c in node.parts() if c.tag == "VariableRange"]
         if len(ranges) != 1 or len(ranges[0]) != 1:
             raise self.err(f"variable {name!r} needs one <VariableRange>", node)
+        if name in self.atoms:
+            raise self.err(f"variable {name!r} clashes with an earlier name", node)
         values = self.span(ranges[0][0], scope, f"the range of variable {name!r}")
+        # every value is evaluated (initial predicate, domain): 30 variables of
+        # 0..999999 are counted together, not read one million at a time
+        self.variable_values += len(values)
+        self.limits.check("states", self.variable_values, self.where, node.line)
+        for atom in values:
+            if isinstance(atom, str):
+                # an atom named like a constant, index, variable or event would be read
+                # as that name in guards: a silently different model
+                if atom in scope or atom in self.variables or atom == name:
+                    raise self.err(
+                        f"variable {name!r}: enumeration atom {atom!r} is also the name of "
+                        "a constant, foreach index or variable",
+                        node,
+                    )
+                self.atoms.setdefault(atom, name)
         initial: Expr | None = None
         marking: Expr | None = None
         for part in node.parts():

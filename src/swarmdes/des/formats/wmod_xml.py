@@ -12,7 +12,14 @@ from dataclasses import dataclass, field
 
 from ..errors import FormatError
 
-__all__ = ["XmlNode", "parse_xml", "IGNORED_TAGS"]
+__all__ = ["XmlNode", "parse_xml", "IGNORED_TAGS", "MAX_DEPTH"]
+
+MAX_DEPTH = 200
+"""Deepest element nesting read. The readers walk the tree (and compile expressions)
+recursively; a Supremica module nests about ten levels plus its deepest expression,
+so 200 leaves any real guard room while keeping every walk far from Python's
+recursion limit (an expression 3,000 levels deep is refused naming its line instead
+of ending in a ``RecursionError``)."""
 
 IGNORED_TAGS = frozenset(
     {
@@ -61,6 +68,12 @@ def parse_xml(data: bytes | str, where: str | None) -> XmlNode:
         node = XmlNode(
             _local(name), {_local(k): v for k, v in attrs.items()}, parser.CurrentLineNumber
         )
+        if len(stack) >= MAX_DEPTH:
+            raise FormatError(
+                f"elements nested more than {MAX_DEPTH} deep (<{node.tag}>)",
+                where,
+                parser.CurrentLineNumber,
+            )
         if stack:
             stack[-1].children.append(node)
         else:
@@ -74,6 +87,8 @@ def parse_xml(data: bytes | str, where: str | None) -> XmlNode:
     parser.EndElementHandler = end
     try:
         parser.Parse(data, True)
+    except FormatError:
+        raise
     except xml.parsers.expat.ExpatError as err:
         raise FormatError(
             f"XML syntax error: {xml.parsers.expat.ErrorString(err.code)}", where, err.lineno
