@@ -183,3 +183,106 @@ def test_simulate_animate_writes_and_says_so(
     with Image.open(out) as im:
         # 40 simulated seconds a second at 10 fps: a frame every 4 s, and the last sample
         assert im.n_frames == math.ceil(summary["sim_seconds"] / 4.0 - 1e-9) + 1
+
+
+# --- hostile input ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("speed", ["0", "-1", "nan", "inf", "-inf"])
+def test_a_bad_speed_is_refused_before_the_run(
+    speed: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: Any
+) -> None:
+    # it used to be checked after the whole simulation, naming "speed"
+    import swarmdes.sim.hybrid as hybrid
+
+    def no_run(spec: Any) -> Any:
+        raise AssertionError("the simulation ran before the speed was checked")
+
+    monkeypatch.setattr(hybrid, "simulate", no_run)
+    argv = ["simulate", "--animate", str(tmp_path / "r.gif"), f"--animate-speed={speed}"]
+    code, out, err = cli(argv, capsys)
+    assert code == 2 and out == "", err
+    assert err.count("\n") == 1 and err.startswith("swarmdes: error: --animate-speed="), err
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.fixture(scope="module")
+def short_run() -> Any:
+    """Three simulated seconds of the default scenario (72 samples)."""
+    from swarmdes.sim.hybrid import simulate
+    from swarmdes.sim.scenario import make_spec
+
+    return simulate(
+        make_spec("paper-t2-s11", controller="pid", backend="kinematic").replace(max_time_s=3.0)
+    )
+
+
+@pytest.mark.parametrize("speed", [1e-6, 1e12, 0.15, 0.1])
+def test_the_stated_speed_is_the_one_the_animation_plays_at(
+    speed: float, short_run: Any, tmp_path: Path
+) -> None:
+    # 1e-6x cannot be slower than one sample a frame, and 1e12x leaves the first and last
+    # samples: the result used to claim the speed asked for. 0.15x at 10 fps asks for a
+    # frame every 0.015 s, not a whole number of the run's sample intervals.
+    from swarmdes.foundation.errors import SwarmdesWarning
+
+    frames = A.animation_frames(short_run, speed=speed)
+    true = (frames[1].t - frames[0].t) * 10
+    assert A.played_speed(frames, 10, speed) == pytest.approx(true, rel=1e-2)
+    target = tmp_path / "r.GIF"  # an upper-case suffix is a GIF too
+    if abs(true - speed) > 0.01 * speed:
+        with pytest.warns(SwarmdesWarning, match="the animation plays at"):
+            result = A.animate_run(short_run, target, speed=speed)
+    else:
+        result = A.animate_run(short_run, target, speed=speed)
+    assert result.speed == pytest.approx(true, rel=1e-2)
+    assert f"{result.speed:g}x real time" in result.to_text()
+    with Image.open(target) as im:
+        # Pillow merges identical neighbouring frames, adding their durations
+        durations = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            durations.append(im.info["duration"])
+        assert im.format == "GIF" and sum(durations) == result.frames * 100 == len(frames) * 100
+
+
+@pytest.mark.parametrize("after", [0, 2])
+def test_ctrl_c_while_rendering_leaves_no_file(
+    after: int, short_run: Any, tmp_path: Path, monkeypatch: Any
+) -> None:
+    # Ctrl-C before the first frame was grabbed ended in PillowWriter's IndexError (its
+    # finish() saving no frames), a traceback in place of "swarmdes: interrupted"
+    from matplotlib.animation import PillowWriter
+
+    grab_frame = PillowWriter.grab_frame
+    grabbed = []
+
+    def grab(self: Any, **kwargs: Any) -> None:
+        if len(grabbed) == after:
+            raise KeyboardInterrupt
+        grabbed.append(1)
+        grab_frame(self, **kwargs)
+
+    monkeypatch.setattr(PillowWriter, "grab_frame", grab)
+    target = tmp_path / "r.gif"
+    target.write_bytes(b"the previous animation")
+    with pytest.raises(KeyboardInterrupt):
+        A.animate_run(short_run, target, speed=10.0)
+    assert target.read_bytes() == b"the previous animation"
+    assert [p.name for p in tmp_path.iterdir()] == ["r.gif"]
+
+
+def test_a_failed_rendering_loses_not_the_runs_result(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: Any
+) -> None:
+    # the summary used to be printed only after the animation was written
+    def fail(*args: Any, **kwargs: Any) -> Any:
+        raise PermissionError(13, "Permission denied", str(tmp_path / "r.gif"))
+
+    monkeypatch.setattr(A, "animate_run", fail)
+    argv = ["simulate", "--backend", "kinematic", "--controller", "pid", "--max-time", "5"]
+    code, out, err = cli([*argv, "--json", "--animate", str(tmp_path / "r.gif")], capsys)
+    assert code == 2 and err == f"swarmdes: error: {tmp_path / 'r.gif'}: Permission denied\n"
+    import json
+
+    assert json.loads(out)["sim_seconds"] == pytest.approx(5.0, abs=0.1)

@@ -84,6 +84,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         check_animation_path(args.animate)
     if args.animate_speed is not None and not args.animate:
         raise UsageError("--animate-speed needs --animate FILE.gif|mp4")
+    if args.animate_speed is not None:
+        from ..foundation.validation import check_positive
+
+        check_positive("--animate-speed", args.animate_speed)  # before the run, not after
     if spec.gui:
         # The PyBullet GUI prints its OpenGL and thread chatter from C onto fd 1; keep
         # it off stdout so that --json stays one parseable object.
@@ -93,20 +97,20 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate(spec)
     if args.out:
         result.save(args.out)
-    wrote = None
+    # the run's result is printed before the animation is rendered: a failed or
+    # interrupted rendering (a full disk, Ctrl-C) loses only the animation
+    if args.json:
+        print_json(result.summary())
+    else:
+        print(result.to_text())
+    sys.stdout.flush()
     if args.animate:
         from ..report.animation import DEFAULT_SPEED, animate_run
 
         speed = DEFAULT_SPEED if args.animate_speed is None else args.animate_speed
         wrote = animate_run(result, args.animate, speed=speed).to_text()
-    if args.json:
-        print_json(result.summary())
-        if wrote:
-            print(wrote, file=sys.stderr)  # stdout stays one JSON object
-    else:
-        print(result.to_text())
-        if wrote:
-            print(wrote)
+        # with --json, stdout stays one JSON object
+        print(wrote, file=sys.stderr if args.json else sys.stdout)
     return 0 if result.ok else 1
 
 

@@ -8,7 +8,12 @@ drone, its mode (NOMINAL, PRIMARY, SECONDARY, STALL) and the event it last execu
 in step with the drawing. The mode is the one the event ran in, as the page shows it.
 
 Timing: a frame every ``speed / fps`` simulated seconds, shown for ``1 / fps`` s, so
-the animation plays at ``speed`` times real time. The default, 10x at 10 fps, plays a
+the animation plays at ``speed`` times real time. The frames are the run's own
+samples, so the interval is a whole number of sample intervals, at least one, and the
+last sample is always shown: the speed the animation really plays at
+(:func:`played_speed`) is what the result and the status line state, with a warning
+when it is not the one asked for (a speed of 1e-6 cannot be slower than one sample a
+frame; 1e12 leaves just the first and last samples). The default, 10x at 10 fps, plays a
 100-300 s run in 10-30 s, one frame per simulated second. GIFs are written by Pillow
 (matplotlib's ``PillowWriter``), MP4 (H.264) by matplotlib's ``FFMpegWriter`` where
 the ``ffmpeg`` program is on the PATH. The file is rendered to a temporary file in
@@ -36,6 +41,7 @@ __all__ = [
     "AnimationResult",
     "check_animation_path",
     "animation_frames",
+    "played_speed",
     "animate_run",
 ]
 
@@ -179,6 +185,15 @@ def animation_frames(
     return out
 
 
+def played_speed(frames: list[AnimationFrame], fps: int, speed: float) -> float:
+    """The speed ``frames`` really play at, shown ``fps`` a second: the simulated time
+    between the first two frames times ``fps`` (three significant digits), or
+    ``speed`` when there is only one frame."""
+    if len(frames) < 2:
+        return speed
+    return float(f"{(frames[1].t - frames[0].t) * fps:.3g}")
+
+
 def _status(frame: AnimationFrame, speed: float) -> tuple[str, list[str]]:
     head = f"t = {frame.t:6.1f} s    ({speed:g}x real time)"
     lines = [f"lost drone {s.drone}: {s.mode:<9}  event {s.event or '-'}" for s in frame.lost]
@@ -205,6 +220,21 @@ def animate_run(
     fps = int(fps)
     if not frames:
         raise ModelError(f"run {run.spec.name} has no samples to animate")
+    played = played_speed(frames, fps, speed)
+    if abs(played - speed) > 0.01 * speed:
+        import warnings
+
+        from ..foundation.errors import SwarmdesWarning
+
+        warnings.warn(
+            SwarmdesWarning(
+                f"{path}: a speed of {speed:g}x real time is not possible with the run's "
+                f"samples and {fps} frames a second; the animation plays at {played:g}x "
+                f"({len(frames)} frames)"
+            ),
+            stacklevel=2,
+        )
+    speed = played
     drones = _lost_drones(run)
     colour = {d: _LOST_COLOURS[i % len(_LOST_COLOURS)] for i, d in enumerate(drones)}
     geom = Geometry(run.spec.map, run.spec.zone_size_m, run.spec.altitude_m)
@@ -299,11 +329,23 @@ def animate_run(
         # the writers pick the format by the file's suffix: render to tmp + suffix
         work = tmp + suffix
         writer: Any = PillowWriter(fps=fps) if suffix == ".gif" else FFMpegWriter(fps=fps)
+        stopped: BaseException | None = None
         try:
-            with writer.saving(fig, work, _DPI):
-                for frame in frames:
-                    show(frame)
-                    writer.grab_frame(facecolor="white")
+            try:
+                with writer.saving(fig, work, _DPI):
+                    try:
+                        for frame in frames:
+                            show(frame)
+                            writer.grab_frame(facecolor="white")
+                    except BaseException as err:
+                        stopped = err
+                        raise
+            except BaseException:
+                # the writer's finish() runs on the way out and may fail in turn (Pillow
+                # with no frame yet): the cause, often a Ctrl-C, is what propagates
+                if stopped is not None:
+                    raise stopped from None
+                raise
             os.replace(work, tmp)
         finally:
             if os.path.exists(work):
