@@ -218,3 +218,75 @@ def test_the_event_backend_does_not_load_the_simulation() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# --- hostile input ---------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("backend", ["event", "kinematic"])
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (1.7, "an action must be an integer in 0..9, got 1.7"),  # was read as action 1
+        ("1", "an action must be an integer"),  # was read as action 1
+        (True, "an action must be an integer"),  # was read as action 1
+        (None, "an action must be an integer"),  # was a TypeError
+        (float("nan"), "an action must be an integer"),  # was a ValueError
+        (np.array([0]), "an action must be an integer"),  # was a TypeError
+        (99, "action 99 is outside 0..9"),
+        (-1, "action -1 is outside 0..9"),
+        (2**70, "is outside 0..9"),
+    ],
+)
+def test_a_bad_action_is_refused_before_anything_moves(
+    backend: str, action: Any, message: str
+) -> None:
+    env = SwarmRecoveryEnv(backend=backend, estimate=(1, 2, 6, 7), start=6)
+    env.reset(seed=0)
+    state, t = env.world.state, env.world.sim_time
+    with pytest.raises(ModelError, match=message.replace(".", r"\.")):
+        env.step(action)
+    assert (env.world.state, env.world.sim_time, env.steps) == (state, t, 0)
+    # the integers Gymnasium gives are taken: a NumPy integer, a 0-d array
+    assert env.action_space.contains(np.int64(0))
+    env.step(np.int64(0))
+    env.reset(seed=0)
+    env.step(np.array(0))
+
+
+def test_odd_settings_and_reset_options_are_refused() -> None:
+    # bool("no") is True: a string switched the continuous state on
+    with pytest.raises(ModelError, match="continuous_state must be True or False"):
+        SwarmRecoveryEnv(backend="kinematic", continuous_state="no")  # type: ignore[arg-type]
+    with pytest.raises(ModelError, match="backend \\['event'\\] is not one of"):
+        SwarmRecoveryEnv(backend=["event"])  # type: ignore[arg-type]
+    with pytest.raises(ModelError, match="render_mode 'bogus'"):
+        SwarmRecoveryParallelEnv(render_mode="bogus")
+    for dt in (0, -0.01, float("nan"), float("inf"), 1e9, True, "0.05"):
+        with pytest.raises(ModelError, match="flight_dt must be in"):
+            SwarmRecoveryEnv(backend="kinematic", flight_dt=dt)  # type: ignore[arg-type]
+    env = SwarmRecoveryEnv(backend="kinematic", flight_dt=np.float32(0.05))  # NumPy's float
+    assert env.world.dt == pytest.approx(0.05) and type(env.world.dt) is float
+    env = SwarmRecoveryEnv()
+    # a start outside the estimate was replaced by a random zone of it, silently
+    with pytest.raises(ModelError, match="start=99 is not a zone of the estimate"):
+        env.reset(seed=0, options={"estimate": [1, 2, 6, 7], "start": 99})
+    with pytest.raises(ModelError, match="start='6' is not a zone"):
+        env.reset(seed=0, options={"estimate": [1, 2, 6, 7], "start": "6"})
+    # a misspelt option was ignored
+    with pytest.raises(ModelError, match="reset options \\['estmate'\\]"):
+        env.reset(seed=0, options={"estmate": [1, 2]})
+    # huge seeds are seeds; negative ones are Gymnasium's to refuse
+    env.reset(seed=2**200)
+    with pytest.raises(gym.error.Error):
+        env.reset(seed=-1)
+
+
+def test_the_parallel_env_names_a_missing_or_bad_action() -> None:
+    env = SwarmRecoveryParallelEnv(drones=3, lost=1, estimate=(1, 2, 6, 7))
+    env.reset(seed=0)
+    (lost,) = env.worlds
+    with pytest.raises(ModelError, match=f"step\\(\\) needs an action for {lost}"):
+        env.step({})  # was a KeyError
+    with pytest.raises(ModelError, match="an action must be an integer"):
+        env.step({a: 1.5 for a in env.agents})  # was read as action 1

@@ -82,8 +82,11 @@ def observe(world: RecoveryWorld, continuous: bool = False) -> dict[str, Any]:
 
 def check_backend(backend: str, continuous_state: bool, flight_dt: float | None) -> None:
     """Refuse an unknown backend, or a continuous state or flight step without flight."""
-    if backend not in BACKENDS:
+    if not isinstance(backend, str) or backend not in BACKENDS:
         raise ModelError(f"backend {backend!r} is not one of {', '.join(BACKENDS)}")
+    if not isinstance(continuous_state, bool | np.bool_):
+        # bool("no") is True: a string here would silently switch it on
+        raise ModelError(f"continuous_state must be True or False, got {continuous_state!r}")
     if backend != "kinematic" and continuous_state:
         raise ModelError("continuous_state=True needs backend='kinematic'")
     if backend != "kinematic" and flight_dt is not None:
@@ -163,11 +166,20 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
         """Start an episode (seeded by ``seed``); ``options`` may fix estimate and start."""
         super().reset(seed=seed)
         options = options or {}
+        unknown = sorted(set(options) - {"estimate", "start"})
+        if unknown:
+            raise ModelError(f"reset options {unknown} are not estimate or start")
         rng = self.np_random
         if "estimate" in options:
             estimate = self.map.validate_estimate(options["estimate"])
         else:
             estimate = self.pool[int(rng.integers(len(self.pool)))]
+        if "start" in options and options["start"] not in estimate:
+            # it used to be replaced by a random zone of the estimate, silently
+            raise ModelError(
+                f"reset option start={options['start']!r} is not a zone of the estimate "
+                f"{{{', '.join(map(str, estimate))}}}"
+            )
         start = options.get("start", self.fixed_start)
         if start is None or start not in estimate:
             start = estimate[int(rng.integers(len(estimate)))]
@@ -186,7 +198,7 @@ class SwarmRecoveryEnv(_Env):  # type: ignore[misc]
         """Apply one decision: observation, reward, terminated, truncated, info."""
         if self.world.mode != PRIMARY:
             raise ModelError("step() after the episode ended; call reset()")
-        outcome = self.world.step(int(action))
+        outcome = self.world.step(action)  # the world checks it (world.action_index)
         self.steps += 1
         truncated = not outcome.done and self.steps >= self.max_steps
         return (

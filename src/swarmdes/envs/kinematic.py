@@ -39,6 +39,7 @@ import random
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from numbers import Real
 from typing import Any
 
 from ..des.errors import ModelError
@@ -152,14 +153,18 @@ class KinematicWorld(RecoveryWorld):
         if start in self.unsafe_zones:
             raise ModelError(f"start zone {start} is unsafe: the kinematic drone would drift out")
         dt = FLIGHT_DT if flight_dt is None else flight_dt
-        if isinstance(dt, bool) or not isinstance(dt, (int, float)) or not 0.0 < dt <= 0.1:
+        if isinstance(dt, bool | np.bool_) or not isinstance(dt, Real) or not 0.0 < dt <= 0.1:
             raise ModelError(f"flight_dt must be in (0, 0.1] s, got {flight_dt!r}")
         fs = flight_settings()
         self.settings = fs
         self.geo = _Geometry(spec, fs.zone_size_m, fs.altitude_m)
         self.dt = float(dt)
         self.backend = make_backend(
-            "kinematic", 1, "pid", limits=FlightLimits(max_speed_xy=fs.cruise_speed_mps), dt=dt
+            "kinematic",
+            1,
+            "pid",
+            limits=FlightLimits(max_speed_xy=fs.cruise_speed_mps),
+            dt=self.dt,
         )
         self.altitude = fs.altitude_m + fs.transit_climb_m
         self.zone = start

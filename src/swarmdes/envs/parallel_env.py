@@ -67,6 +67,8 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
         flight_dt: float | None = None,
     ) -> None:
         check_backend(backend, continuous_state, flight_dt)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ModelError(f"render_mode {render_mode!r} is not one of rgb_array")
         self.backend = backend
         self.continuous_state = bool(continuous_state)
         self.flight_dt = flight_dt
@@ -197,7 +199,9 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
             w = self.worlds.get(agent)
             if w is None or w.mode != PRIMARY:
                 continue
-            outcome = w.step(int(actions[agent]))
+            if agent not in actions:
+                raise ModelError(f"step() needs an action for {agent}, which is searching")
+            outcome = w.step(actions[agent])  # the world checks it (world.action_index)
             rewards[agent] = outcome.reward
             if outcome.unsafe or outcome.stalled:
                 terminations[agent] = True

@@ -48,6 +48,7 @@ __all__ = [
     "BACKENDS",
     "REWARDS",
     "make_world",
+    "action_index",
     "default_scenarios",
     "zone_of",
     "StepOutcome",
@@ -178,8 +179,7 @@ class RecoveryWorld:
 
     def action_mask_bits(self, action: int) -> int:
         """γ of an action as an event bitmask over the game's events."""
-        if not 0 <= action < self.num_actions:
-            raise ModelError(f"action {action} is outside 0..{self.num_actions - 1}")
+        action = action_index(action, self.num_actions)
         mask = self.game.uncontrollable_mask
         if action:
             mask |= 1 << self.controllable[action - 1]
@@ -226,7 +226,7 @@ class RecoveryWorld:
         if self.mode != PRIMARY:
             raise ModelError(f"the episode is over (mode {self.mode}); reset it")
         game = self.game
-        mask = self.action_mask_bits(action)
+        mask = self.action_mask_bits(action)  # checked before anything moves
         ur = game.unobservable_reach(self.y, mask)
         fired: list[str] = []
         observed: str | None = None
@@ -288,6 +288,20 @@ class RecoveryWorld:
         stalled: bool = False,
     ) -> StepOutcome:
         return StepOutcome(tuple(fired), observed, recovered, unsafe, stalled)
+
+
+def action_index(action: object, num_actions: int) -> int:
+    """``action`` as an index in ``0..num_actions-1``: an integer (Python's, NumPy's, or
+    a 0-d integer array, as ``Discrete.sample()`` gives). A float (``1.7`` was read as
+    action 1), a string, a bool or a list is refused with :class:`ModelError`."""
+    value: object = action
+    if getattr(value, "shape", None) == () and hasattr(value, "item"):
+        value = value.item()  # a 0-d array or NumPy scalar: its Python value
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ModelError(f"an action must be an integer in 0..{num_actions - 1}, got {action!r}")
+    if not 0 <= value < num_actions:
+        raise ModelError(f"action {value} is outside 0..{num_actions - 1}")
+    return value
 
 
 def make_world(
