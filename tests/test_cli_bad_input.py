@@ -492,3 +492,140 @@ def test_empty_path_is_an_error(
     monkeypatch.chdir(tmp_path)
     assert_bad(argv, capsys, f"argument {option}: empty path")
     assert list(tmp_path.iterdir()) == []
+
+
+# --- hostile values in spec files and modules -------------------------------------------
+
+HUGE = "1" + "0" * 400  # a TOML integer far past the float range (and 4,300 digits stay refused)
+
+
+@pytest.mark.parametrize(
+    ("content", "fragment"),
+    [
+        # math.isfinite(10**400) raises OverflowError: these ended in a traceback
+        (f"zone_size_m = {HUGE}\n", "zone_size_m=<an integer of about 400 digits> must be"),
+        (f"max_time_s = {HUGE}\n", "max_time_s=<an integer of about 400 digits> must be"),
+        (f"drones = {HUGE}\n", "<an integer of about 400 digits> drones at swarm_spacing_m"),
+        (
+            "[[losses]]\nestimate = [1, 2]\nstart = 1\n"
+            f"[[losses]]\nestimate = [2, 3]\nstart = 2\nfault_time_s = {HUGE}\n",
+            "fault_time_s=<an integer of about 400 digits> must be a finite number",
+        ),
+        (
+            f'relaxed = "subset"\nestimate = [1, 2]\nstart = 1\n[prior]\n1 = {HUGE}\n',
+            "zone 1 has probability <an integer of about 400 digits>, not a number",
+        ),
+        # Python's True is an int: a bool where a number goes is refused by name
+        ("zone_size_m = true\n", "zone_size_m=True must be a finite number"),
+        ("drones = true\n", "drones=True must be a positive integer"),
+        ('zone_size_m = "3"\n', "zone_size_m='3' must be a finite number"),
+        ("zone_size_m = [3]\n", "zone_size_m=[3] must be a finite number"),
+        ("max_time_s = inf\n", "max_time_s=inf must be a finite number"),
+        ("estimate = {a = 1}\n", "must be a list of zones"),
+        ("a = 1\na = 2\n", "malformed TOML"),
+        ("x = " + "[" * 3000 + "]" * 3000 + "\n", "malformed TOML"),
+    ],
+)
+def test_hostile_scenario_values(
+    content: str, fragment: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = tmp_path / "s.toml"
+    spec.write_text(content)
+    assert_bad(["simulate", "--spec", str(spec), *FAST], capsys, fragment)
+
+
+@pytest.mark.parametrize(
+    ("sweep", "fragment"),
+    [
+        (f"fault_time_s = [{HUGE}]\n", "sweep.fault_time_s=<an integer of about 400 digits>"),
+        ("seed = [1, 1]\n", "sweep.seed lists 1 twice"),
+        ("estimate = [[1, 2], [1, 2]]\n", "sweep.estimate lists [1, 2] twice"),
+        ("cruise_speed_mps = [true]\n", "cruise_speed_mps=True must be a finite number"),
+        ("lost_count = [true]\n", "sweep.lost_count=True must be an integer"),
+    ],
+)
+def test_hostile_campaign_values(
+    sweep: str, fragment: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = tmp_path / "c.toml"
+    spec.write_text(CAMPAIGN + "[sweep]\n" + sweep)
+    store = tmp_path / "s.sqlite"
+    assert_bad(
+        ["campaign", "--spec", str(spec), "--store", str(store), "--dry-run"], capsys, fragment
+    )
+    assert not store.exists()
+
+
+def test_a_long_sweep_is_refused_without_pairwise_checks(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # the duplicate check compared every pair of values: 120,000 seeds took minutes
+    # before max_runs refused them; a set makes it linear (the bound is ~20x the need)
+    import time
+
+    spec = tmp_path / "c.toml"
+    spec.write_text(CAMPAIGN + "[sweep]\nseed = [" + ", ".join(map(str, range(120_000))) + "]\n")
+    t0 = time.process_time()
+    assert_bad(
+        ["campaign", "--spec", str(spec), "--store", str(tmp_path / "s.sqlite"), "--dry-run"],
+        capsys,
+        "expands to more than campaign.max_runs = 100000 runs",
+    )
+    assert time.process_time() - t0 < 20.0
+
+
+def _module(body: str) -> str:
+    return (
+        '<?xml version="1.0"?>\n<Module Name="m" xmlns="http://waters.sourceforge.net/xsd/module">'
+        '<EventDeclList><EventDecl Kind="CONTROLLABLE" Name="a"/></EventDeclList>'
+        f"<ComponentList>{body}</ComponentList></Module>\n"
+    )
+
+
+_PLANT = (
+    '<SimpleComponent Kind="PLANT" Name="P"><Graph><NodeList>'
+    '<SimpleNode Name="s" Initial="true"/></NodeList><EdgeList>'
+    '<Edge Source="s" Target="s"><LabelBlock><SimpleIdentifier Name="a"/></LabelBlock>'
+    "<GuardActionBlock><Guards>{guard}</Guards></GuardActionBlock></Edge>"
+    "</EdgeList></Graph></SimpleComponent>"
+)
+
+
+@pytest.mark.parametrize("command", ["info", "compose", "supcon"])
+@pytest.mark.parametrize(
+    ("guard", "fragment"),
+    [
+        # 3,000 nested negations: a RecursionError traceback
+        (
+            '<UnaryExpression Operator="-">' * 3000
+            + '<IntConstant Value="1"/>'
+            + "</UnaryExpression>" * 3000,
+            "elements nested more than 200 deep",
+        ),
+        (
+            '<BinaryExpression Operator="/"><IntConstant Value="1"/><IntConstant Value="0"/>'
+            "</BinaryExpression>",
+            "division by zero (1 / 0)",
+        ),
+    ],
+)
+def test_hostile_modules_in_every_command(
+    command: str, guard: str, fragment: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "m.wmod"
+    path.write_text(_module(_PLANT.format(guard=guard)))
+    argv = {
+        "info": ["info", str(path)],
+        "compose": ["compose", str(path), "-o", str(tmp_path / "out.json")],
+        "supcon": [
+            "supcon",
+            "--plant",
+            str(path),
+            "--spec",
+            str(path),
+            "-o",
+            str(tmp_path / "s.json"),
+        ],
+    }[command]
+    assert_bad(argv, capsys, f"{path}:", fragment)
+    assert not (tmp_path / "out.json").exists() and not (tmp_path / "s.json").exists()

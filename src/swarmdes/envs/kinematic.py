@@ -133,6 +133,15 @@ def rest_state(spec: MapSpec, zone: int) -> tuple[Vec3, Vec3]:
     return (x, y, fs.altitude_m + fs.transit_climb_m), (0.0, 0.0, 0.0)
 
 
+def _flight_step(flight_dt: object) -> float:
+    """``flight_dt`` (``None``: :data:`FLIGHT_DT`) as seconds in (0, 0.1]: any real
+    number, NumPy's included; a bool, a string or nan is refused."""
+    dt = FLIGHT_DT if flight_dt is None else flight_dt
+    if isinstance(dt, bool) or not isinstance(dt, Real) or not 0.0 < float(dt) <= 0.1:
+        raise ModelError(f"flight_dt must be in (0, 0.1] s, got {flight_dt!r}")
+    return float(dt)
+
+
 class KinematicWorld(RecoveryWorld):
     """One lost drone's episode with a flying plant (see the module docstring).
 
@@ -152,13 +161,11 @@ class KinematicWorld(RecoveryWorld):
         super().__init__(spec, estimate, start, rng)
         if start in self.unsafe_zones:
             raise ModelError(f"start zone {start} is unsafe: the kinematic drone would drift out")
-        dt = FLIGHT_DT if flight_dt is None else flight_dt
-        if isinstance(dt, bool | np.bool_) or not isinstance(dt, Real) or not 0.0 < dt <= 0.1:
-            raise ModelError(f"flight_dt must be in (0, 0.1] s, got {flight_dt!r}")
+        dt = _flight_step(flight_dt)
         fs = flight_settings()
         self.settings = fs
         self.geo = _Geometry(spec, fs.zone_size_m, fs.altitude_m)
-        self.dt = float(dt)
+        self.dt = dt
         self.backend = make_backend(
             "kinematic",
             1,

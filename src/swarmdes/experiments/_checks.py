@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import difflib
 import json
-import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 from ..des.errors import ModelError
+from ..foundation.validation import is_finite_number, shown
 
 
 def _check_keys(data: Mapping[str, Any], allowed: Sequence[str], source: str, prefix: str) -> None:
@@ -42,8 +42,8 @@ def _int(v: Any, source: str, key: str, minimum: int | None = None) -> int:
 
 
 def _number(v: Any, source: str, key: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ModelError(f"{source}: {key}={v!r} must be a finite number")
+    if not is_finite_number(v):  # 10**400 included (math.isfinite overflows on it)
+        raise ModelError(f"{source}: {key}={shown(v)} must be a finite number")
     return float(v)
 
 

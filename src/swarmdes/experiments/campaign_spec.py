@@ -44,6 +44,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from ..des.errors import ModelError
+from ..foundation.validation import shown
 from ..mission.grid import MapSpec
 from ._checks import _check_keys, _int, _is_int, _number, _table, _toml
 from .estimates import SHAPES
@@ -167,11 +168,15 @@ class CampaignSpec:
             values = sweep[key]
             if not isinstance(values, list) or not values:
                 raise ModelError(f"{source}: sweep.{key} must be a non-empty list, got {values!r}")
-            seen: list[Any] = []
+            # a set, not a list: 200,000 seeds took minutes to check pairwise
+            seen: set[Any] = set()
             for v in values:
-                if v in seen and not isinstance(v, dict):
-                    raise ModelError(f"{source}: sweep.{key} lists {v!r} twice")
-                seen.append(v)
+                if isinstance(v, dict):
+                    continue  # map tables: told apart by their names
+                frozen = _frozen(v)
+                if frozen in seen:
+                    raise ModelError(f"{source}: sweep.{key} lists {shown(v)} twice")
+                seen.add(frozen)
             return list(values)
 
         maps: list[MapSpec] = []
@@ -362,6 +367,15 @@ class CampaignSpec:
     @property
     def estimate_swept(self) -> bool:
         return bool(self.estimates or self.estimate_sizes)
+
+
+def _frozen(v: Any) -> Any:
+    """``v`` hashable and equal where ``v`` is (lists as tuples, tables as their items)."""
+    if isinstance(v, list):
+        return tuple(_frozen(x) for x in v)
+    if isinstance(v, dict):
+        return ("<table>", tuple(sorted((k, _frozen(x)) for k, x in v.items())))
+    return v
 
 
 def _map_name(m: Mapping[str, Any]) -> str:

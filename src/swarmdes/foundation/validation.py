@@ -21,6 +21,8 @@ __all__ = [
     "check_non_negative",
     "check_probability",
     "check_choice",
+    "is_finite_number",
+    "shown",
 ]
 
 T = TypeVar("T")
@@ -28,6 +30,25 @@ T = TypeVar("T")
 
 def _prefix(where: str) -> str:
     return f"{where}: " if where else ""
+
+
+def is_finite_number(value: Any) -> bool:
+    """Whether ``value`` is an ``int`` or ``float`` (not a bool) that is a finite float:
+    an integer of 400 digits is not (``math.isfinite`` raises ``OverflowError`` on it)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int past the float range
+        return False
+
+
+def shown(value: Any) -> str:
+    """``repr(value)`` for a message, a huge integer abbreviated (its repr is thousands
+    of digits, or past CPython's limit an error of its own)."""
+    if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
+        return f"<an integer of about {int(value.bit_length() * 0.30103):,} digits>"
+    return repr(value)
 
 
 def check_int(
@@ -50,8 +71,8 @@ def check_finite(
     name: str, value: Any, *, where: str = "", error: type[ModelError] = ModelError
 ) -> float:
     """``value`` as a finite ``float`` (ints accepted, bools and strings refused)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise error(f"{_prefix(where)}{name}={value!r} must be a finite number")
+    if not is_finite_number(value):
+        raise error(f"{_prefix(where)}{name}={shown(value)} must be a finite number")
     return float(value)
 
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..foundation.errors import ModelError
+from ..foundation.validation import is_finite_number, shown
 from ..mission.grid import ZoneEstimate, parse_zone_list
 
 __all__ = ["LossSpec", "parse_loss"]
@@ -40,8 +41,8 @@ class LossSpec:
         if isinstance(self.start, bool) or not isinstance(self.start, int):
             raise ModelError(f"loss: start={self.start!r} must be an integer")
         ft = self.fault_time_s
-        if isinstance(ft, bool) or not isinstance(ft, (int, float)) or not math.isfinite(ft):
-            raise ModelError(f"loss: fault_time_s={ft!r} must be a finite number")
+        if not is_finite_number(ft):  # 10**400 included (math.isfinite overflows on it)
+            raise ModelError(f"loss: fault_time_s={shown(ft)} must be a finite number")
         object.__setattr__(self, "fault_time_s", float(ft))
         d = self.drone
         if d is not None and (isinstance(d, bool) or not isinstance(d, int)):

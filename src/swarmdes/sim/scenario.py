@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..des.errors import ModelError
+from ..foundation.validation import is_finite_number, shown
 from ..mission.catalogue import PAPER_TRIALS
 from ..mission.grid import MapSpec, ZoneEstimate
 from ..mission.supervisors import REGROUP_STRATEGIES
@@ -193,16 +194,11 @@ class ScenarioSpec:
         )
         for key in (*positive, "fault_time_s", "unsafe_drift_mps2"):
             v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ModelError(f"scenario {self.name}: {key}={v!r} must be a finite number")
+            if not is_finite_number(v):  # 10**400 included: math.isfinite overflows on it
+                raise ModelError(f"scenario {self.name}: {key}={shown(v)} must be a finite number")
         for key in positive:
             v = getattr(self, key)
-            if (
-                isinstance(v, bool)
-                or not isinstance(v, (int, float))
-                or not math.isfinite(v)
-                or v <= 0
-            ):
+            if v <= 0:
                 raise ModelError(f"scenario {self.name}: {key}={v!r} must be a positive number")
         ft = self.fault_time_s
         if (
@@ -241,10 +237,11 @@ class ScenarioSpec:
                 "reentry_depth_m below half a zone"
             )
         # Ten drones must fit in one OR sub-zone with their spacing.
-        side = math.ceil(math.sqrt(self.drones))
-        if (side - 1) * self.swarm_spacing_m > half - 2 * self.hysteresis_m:
+        side = math.isqrt(self.drones - 1) + 1  # ceil(sqrt(n)), exact for any int
+        # int against float compares exactly: no OverflowError for drones = 10**400
+        if side - 1 > (half - 2 * self.hysteresis_m) / self.swarm_spacing_m:
             raise ModelError(
-                f"scenario {self.name}: {self.drones} drones at swarm_spacing_m="
+                f"scenario {self.name}: {shown(self.drones)} drones at swarm_spacing_m="
                 f"{self.swarm_spacing_m} do not fit in a sub-zone of {half} m"
             )
         if (
@@ -339,8 +336,10 @@ class ScenarioSpec:
                     f"{where}: prior: zone {zone} is not in the estimate "
                     f"{{{', '.join(map(str, self.estimate))}}}"
                 )
-            if isinstance(p, bool) or not isinstance(p, (int, float)) or not math.isfinite(p):
-                raise ModelError(f"{where}: prior: zone {zone} has probability {p!r}, not a number")
+            if not is_finite_number(p):
+                raise ModelError(
+                    f"{where}: prior: zone {zone} has probability {shown(p)}, not a number"
+                )
             if p < 0:
                 raise ModelError(f"{where}: prior: zone {zone} has a negative probability {p!r}")
             out[zone] = float(p)
