@@ -217,13 +217,14 @@ def short_run() -> Any:
     )
 
 
-@pytest.mark.parametrize("speed", [1e-6, 1e12, 0.15, 0.1])
+@pytest.mark.parametrize("speed", [1e-6, 1e12, 1e308, 5e-324, 0.15, 0.1])
 def test_the_stated_speed_is_the_one_the_animation_plays_at(
     speed: float, short_run: Any, tmp_path: Path
 ) -> None:
     # 1e-6x cannot be slower than one sample a frame, and 1e12x leaves the first and last
     # samples: the result used to claim the speed asked for. 0.15x at 10 fps asks for a
-    # frame every 0.015 s, not a whole number of the run's sample intervals.
+    # frame every 0.015 s, not a whole number of the run's sample intervals. 1e308
+    # overflowed the stride (an OverflowError traceback).
     from swarmdes.foundation.errors import SwarmdesWarning
 
     frames = A.animation_frames(short_run, speed=speed)

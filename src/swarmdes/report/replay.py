@@ -36,7 +36,8 @@ def replay_data(run: RunResult, hz: float = REPLAY_HZ) -> dict[str, Any]:
     ts = run.times
     if len(ts) > 1:
         dt = max((ts[-1] - ts[0]) / (len(ts) - 1), 1e-9)
-        stride = max(1, round(1.0 / (hz * dt)))
+        span = hz * dt  # samples kept per sample; 1 / span overflows for hz near 0
+        stride = len(ts) if span * len(ts) <= 1.0 else max(1, round(1.0 / span))
     else:
         stride = 1
     keep = list(range(0, len(ts), stride))

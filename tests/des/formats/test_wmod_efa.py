@@ -617,6 +617,16 @@ ENUM = (
             ),
             "enumeration atom 'N' is also the name",
         ),
+        # a guard whose value is an enumeration atom or a range counted as true
+        (
+            BUFFER.replace(b("<", i("x"), c(2)), b("..", c(0), c(1))),
+            "a predicate has the value range(0, 2), not true or false",
+        ),
+        # assigning a range disabled the edge silently, as if out of range
+        (
+            BUFFER.replace(b("+=", i("x"), c(1)), b("=", i("x"), b("..", c(0), c(1)))),
+            "'=' assigns the range 0..1",
+        ),
         # a component named like the unfolding of two that share a variable
         (
             SHARED.replace(

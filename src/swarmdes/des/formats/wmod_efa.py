@@ -165,6 +165,20 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
         except ExprError as e:
             raise FormatError(e.message, where, e.line) from None
 
+    def predicate_at(expr: Expr, scope: dict[str, Value], local: dict[str, int]) -> _Fn:
+        """A guard, initial or marking predicate: its value must be an integer (a
+        boolean), or an atom or a range would count as true, silently."""
+        fn = compile_at(expr, scope, local)
+        line = expr.line
+
+        def truth(vals: Sequence[Value]) -> Value:
+            value = fn(vals)
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ExprError(f"a predicate has the value {value!r}, not true or false", line)
+            return value
+
+        return truth
+
     # initial values and marking predicates of the variables
     initial: list[Value] = []
     markings: list[tuple[int, _Fn]] = []
@@ -172,7 +186,7 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
         var = reader.variables[name]
         if var.initial is None:
             raise reader.err(f"variable {name!r} has no <VariableInitial>", var.line)
-        pred = compile_at(var.initial, var.scope, {name: 0})
+        pred = predicate_at(var.initial, var.scope, {name: 0})
         try:
             starts = [v for v in var.values if pred((v,))]
         except ExprError as bad:
@@ -186,7 +200,7 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
             )
         initial.append(starts[0])
         if var.marking is not None:
-            markings.append((i, compile_at(var.marking, var.scope, {name: 0})))
+            markings.append((i, predicate_at(var.marking, var.scope, {name: 0})))
 
     # the edges of each member, compiled
     Compiled = tuple[str, list[_Fn], list[tuple[int, str, _Fn, int]], int]
@@ -194,7 +208,7 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     for m in members:
         table: dict[tuple[str, str], list[Compiled]] = {}
         for e in m.edges:
-            guards = [compile_at(g, m.scope, slots) for g in e.guards]
+            guards = [predicate_at(g, m.scope, slots) for g in e.guards]
             actions = [
                 (slots[var], op, compile_at(rhs, m.scope, slots), line)
                 for var, op, rhs, line in e.actions
@@ -301,6 +315,8 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
 
 
 def _apply(op: str, old: Value, rhs: Value, line: int) -> Value:
+    if isinstance(rhs, range):  # x = 0..3 would disable the edge silently (out of range)
+        raise ExprError(f"{op!r} assigns the range {rhs.start}..{rhs.stop - 1}", line)
     if op == "=":
         return rhs
     if isinstance(old, int) and isinstance(rhs, int) and not isinstance(rhs, bool):
