@@ -290,3 +290,6 @@ def test_the_parallel_env_names_a_missing_or_bad_action() -> None:
         env.step({})  # was a KeyError
     with pytest.raises(ModelError, match="an action must be an integer"):
         env.step({a: 1.5 for a in env.agents})  # was read as action 1
+    # a list of 10**18 agent names filled the memory
+    with pytest.raises(ModelError, match="drones=1000000000000000000 is over the limit"):
+        SwarmRecoveryParallelEnv(drones=10**18)

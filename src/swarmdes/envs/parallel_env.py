@@ -42,7 +42,13 @@ gym: Any = require("gymnasium", "envs")
 np: Any = require("numpy", "envs")
 _ParallelEnv: Any = pz.ParallelEnv
 
-__all__ = ["SwarmRecoveryParallelEnv"]
+__all__ = ["SwarmRecoveryParallelEnv", "MAX_DRONES"]
+
+#: The most drones (agents) an environment holds. Each has its own spaces, so
+#: ``drones=10**18`` would fill the memory before the first reset; the simulation's
+#: swarm fits far fewer into an OR sub-zone (16 at the default spacing), and 10,000
+#: agents build in under a second.
+MAX_DRONES = 10_000
 
 
 class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
@@ -74,6 +80,8 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
         self.flight_dt = flight_dt
         if isinstance(drones, bool) or not isinstance(drones, int) or drones < 1:
             raise ModelError(f"drones must be a positive integer, got {drones!r}")
+        if drones > MAX_DRONES:
+            raise ModelError(f"drones={drones} is over the limit of {MAX_DRONES:,} agents")
         self.map = map if map is not None else MapSpec()
         self.fixed: tuple[ZoneEstimate, ...] | None = None
         if estimates is not None:

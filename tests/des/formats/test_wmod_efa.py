@@ -531,21 +531,21 @@ ENUM = (
             ),
             "asks for 1,000,000 events",
         ),
-        # nested foreach blocks: a million components, built one by one, ran for minutes
+        # nested foreach blocks: 4 million components, built one by one, ran for minutes
         (
             module(
                 PUT,
                 foreach(
                     "j",
-                    b("..", c(0), c(999)),
+                    b("..", c(0), c(1999)),
                     foreach(
                         "k",
-                        b("..", c(0), c(999)),
+                        b("..", c(0), c(1999)),
                         comp("PLANT", "", node("s", True), "", ident=i("C", i("j"), i("k"))),
                     ),
                 ),
             ),
-            "the foreach blocks expand to more than 1,000,000 elements",
+            "the foreach blocks expand to more than 6,000,000 elements",
         ),
         # even with an empty body, every iteration costs
         (
@@ -558,7 +558,7 @@ ENUM = (
                     foreach("k", b("..", c(0), c(999_999)), ""),
                 ),
             ),
-            "the foreach blocks expand to more than 1,000,000 elements",
+            "the foreach blocks expand to more than 6,000,000 elements",
         ),
         # constants squaring each other grew without end (digits doubling each time)
         (

@@ -220,10 +220,11 @@ class ModuleReader:
         return root.attrs.get("Name", ""), unfold_module(self)
 
     def check_expansion(self, root: XmlNode) -> None:
-        """Count the elements the foreach blocks expand to, stopping at the states limit,
-        before anything is built: nested blocks multiply (``0..999`` inside ``0..999`` is
-        a million components), and even empty bodies cost an iteration each."""
-        limit = self.limits.states
+        """Count the elements the foreach blocks expand to, before anything is built,
+        stopping past the states and transitions limits together (every node or edge
+        label is a few elements): nested blocks multiply (``0..1999`` inside ``0..1999``
+        is four million components), and even empty bodies cost an iteration each."""
+        limit = self.limits.states + self.limits.transitions
         static: dict[int, tuple[int, bool]] = {}  # id -> (elements, holds a foreach)
         total = 0
 
@@ -248,21 +249,25 @@ class ModuleReader:
                     raise self.err(f"<{node.tag}> needs a Name and a range", node)
                 values = self.span(parts[0], scope, f"the range of foreach {index!r}")
                 total += 1 + len(values)
-                for v in values:
-                    inner = {**scope, index: v}
-                    for part in parts[1:]:
-                        walk(part, inner)
-                    if total > limit:
-                        break
+                body = [measure(part) for part in parts[1:]]
+                if not any(loops for _, loops in body):  # the same body every time
+                    total += len(values) * sum(size for size, _ in body)
+                else:
+                    for v in values:
+                        inner = {**scope, index: v}
+                        for part in parts[1:]:
+                            walk(part, inner)
+                        if total > limit:
+                            break
             else:
                 total += 1
                 for child in node.parts():
                     walk(child, scope)
             if total > limit:
                 raise self.err(
-                    f"the foreach blocks expand to more than {limit:,} elements (limit "
-                    f"'states'; raise it with SWARMDES_MAX_STATES=N or "
-                    f"limits=ReadLimits(states=N))",
+                    f"the foreach blocks expand to more than {limit:,} elements (limits "
+                    "'states' + 'transitions'; raise them with SWARMDES_MAX_STATES=N, "
+                    "SWARMDES_MAX_TRANSITIONS=N or limits=ReadLimits(...))",
                     node,
                 )
 
