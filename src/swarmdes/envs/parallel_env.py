@@ -42,7 +42,13 @@ gym: Any = require("gymnasium", "envs")
 np: Any = require("numpy", "envs")
 _ParallelEnv: Any = pz.ParallelEnv
 
-__all__ = ["SwarmRecoveryParallelEnv"]
+__all__ = ["SwarmRecoveryParallelEnv", "MAX_DRONES"]
+
+#: The most drones (agents) an environment holds. Each has its own spaces, so
+#: ``drones=10**18`` would fill the memory before the first reset; the simulation's
+#: swarm fits far fewer into an OR sub-zone (16 at the default spacing), and 10,000
+#: agents build in under a second.
+MAX_DRONES = 10_000
 
 
 class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
@@ -67,11 +73,15 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
         flight_dt: float | None = None,
     ) -> None:
         check_backend(backend, continuous_state, flight_dt)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ModelError(f"render_mode {render_mode!r} is not one of rgb_array")
         self.backend = backend
         self.continuous_state = bool(continuous_state)
         self.flight_dt = flight_dt
         if isinstance(drones, bool) or not isinstance(drones, int) or drones < 1:
             raise ModelError(f"drones must be a positive integer, got {drones!r}")
+        if drones > MAX_DRONES:
+            raise ModelError(f"drones={drones} is over the limit of {MAX_DRONES:,} agents")
         self.map = map if map is not None else MapSpec()
         self.fixed: tuple[ZoneEstimate, ...] | None = None
         if estimates is not None:
@@ -197,7 +207,9 @@ class SwarmRecoveryParallelEnv(_ParallelEnv):  # type: ignore[misc]
             w = self.worlds.get(agent)
             if w is None or w.mode != PRIMARY:
                 continue
-            outcome = w.step(int(actions[agent]))
+            if agent not in actions:
+                raise ModelError(f"step() needs an action for {agent}, which is searching")
+            outcome = w.step(actions[agent])  # the world checks it (world.action_index)
             rewards[agent] = outcome.reward
             if outcome.unsafe or outcome.stalled:
                 terminations[agent] = True
