@@ -46,7 +46,8 @@ def _note_properties(given: list[tuple[str | None, Automaton]], command: str) ->
     they are properties to verify, not part of the system (docs/formats.md)."""
     import sys
 
-    names = [a.name for kind, a in given if kind == "PROPERTY"]
+    # the same module given as plant and spec lists its properties once
+    names = list(dict.fromkeys(a.name for kind, a in given if kind == "PROPERTY"))
     if names:
         print(
             f"swarmdes: note: {command}: PROPERTY components left out: {', '.join(names)}",
