@@ -212,3 +212,43 @@ def test_a_follower_at_the_speed_limit_keeps_its_distance() -> None:
     run = simulate(spec)
     assert run.separation_violations == 0
     assert run.min_separation_ratio is not None and run.min_separation_ratio >= 1.0
+
+
+def test_a_drone_lost_into_a_cell_another_lost_drone_flies_in_is_put_clear_of_it() -> None:
+    """A run of the study: drone 8 was lost into zone 11 at 7.9 s and flying there when
+    drone 5's fault put it at its formation offset in the same cell, 0.14 m away (a
+    breach no filter can undo). The relocation now takes a clear spot of the cell."""
+    spec = ScenarioSpec(
+        losses=(
+            LossSpec((1, 6, 11), 11, 9.6, 5),
+            LossSpec((1, 6, 11), 11, 7.9, 8),
+            LossSpec((11, 16), 11, 6.8, 6),
+        ),
+        drones=10,
+        max_time_s=12.0,
+        **FAST,
+    )
+    run = simulate(spec)
+    assert run.separation_violations == 0
+    assert run.min_separation_ratio is not None and run.min_separation_ratio >= 1.0
+
+
+def test_avoidance_never_pushes_a_drone_into_an_unsafe_zone() -> None:
+    """A run of the study: drone 8 had sensed the east border of zone 9 (zone 10, east
+    of it, is unsafe) and turned back, while drone 6 came up behind it on the same
+    scan; the filter pushed drone 8 up to its box, which then lay a half hysteresis
+    past the border, and the monitor counted an entry into zone 10. A box now ends
+    short of the border itself."""
+    spec = ScenarioSpec(
+        losses=(
+            LossSpec((1, 2, 6, 7), 7, 6.7, 8),
+            LossSpec((1, 2), 2, 8.5, 6),
+            LossSpec((1, 2), 2, 9.5, 0),
+            LossSpec((11, 16), 11, 1.9, 7),
+        ),
+        drones=10,
+        max_time_s=63.0,
+        **FAST,
+    )
+    run = simulate(spec)
+    assert [v.kind for v in run.violations] == []

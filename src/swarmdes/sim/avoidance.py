@@ -8,8 +8,8 @@ its supervisor has not enabled, since an unmodelled crossing would void the disc
 proof. So each drone also gets hard half-space constraints, refreshed at every
 sensing instant:
 
-* a lost drone in PRIMARY stays inside its zone, short of the point where a crossing
-  is sensed, except across the one border its supervisor let it cross;
+* a lost drone in PRIMARY stays inside its zone, short of its border, except across
+  the one border its supervisor let it cross;
 * a drone in the OR (patrolling, regrouping or coming down into its slot) stays in
   its sub-zone unless it is flying an inner move, and never leaves the OR.
 
@@ -30,7 +30,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from ..foundation.extras import missing_extra
-from ..mission.compass import DIRECTION_VECTORS, DIRECTIONS, subzone_neighbour
+from ..mission.compass import DIRECTION_VECTORS, DIRECTIONS
 from .avoidance_kernel import safe_kernel
 from .separation import Ellipsoid, Halfspace, SafetyFilter
 
@@ -48,8 +48,8 @@ if TYPE_CHECKING:
 
 __all__ = ["Avoidance"]
 
-#: How far short of a sub-zone line a drone in the OR is kept (m).
-_SUBZONE_MARGIN = 0.02
+#: How far short of a border (a zone's or a sub-zone's) the filter keeps a drone (m).
+_MARGIN = 0.02
 
 
 class Avoidance:
@@ -95,7 +95,10 @@ class Avoidance:
     def _zone_box(self, i: int, zone: int, open_side: str | None) -> list[Halfspace]:
         geo, spec = self.run.geo, self.run.spec
         cx, cy = geo.centre(zone)
-        reach = spec.zone_size_m / 2 + spec.hysteresis_m / 2
+        # Short of the border itself, not of the sensed crossing (which lies a
+        # hysteresis beyond it): the run monitor counts an entry into an unsafe zone
+        # where the drone is, and the filter must never push a drone into one.
+        reach = spec.zone_size_m / 2 - _MARGIN
         out = []
         for d in DIRECTIONS:
             if d == open_side:
@@ -107,16 +110,14 @@ class Avoidance:
     def _subzone_box(self, i: int, sub: str, moving: str | None) -> list[Halfspace]:
         geo, spec = self.run.geo, self.run.spec
         cx, cy = geo.subzone_centre(sub)
-        quarter = spec.zone_size_m / 4
+        # Short of the line toward another sub-zone (a crossing is an inner move) and
+        # short of the OR's own border (as a zone's box, above).
+        reach = spec.zone_size_m / 4 - _MARGIN
         out = []
         for d in DIRECTIONS:
             if d == moving:
                 continue
             ux, uy = DIRECTION_VECTORS[d]
-            inner = subzone_neighbour(sub, d) is not None
-            # Toward another sub-zone: stop short of the line (a crossing is an inner
-            # move); toward the OR's edge: the zone border plus the sensing hysteresis.
-            reach = quarter - _SUBZONE_MARGIN if inner else quarter + spec.hysteresis_m / 2
             out.append(Halfspace(i, (ux, uy, 0.0), ux * cx + uy * cy + reach))
         return out
 

@@ -30,6 +30,7 @@ from .lost import LostDroneAgent
 from .monitor import SeparationMonitor
 from .record import LostOutcome, RunResult
 from .scenario import ScenarioSpec
+from .separation import Ellipsoid
 from .swarm import SwarmRun
 
 try:
@@ -37,7 +38,12 @@ try:
 except ImportError as _exc:  # pragma: no cover
     raise missing_extra("numpy", "sim") from _exc
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "RELOCATION_CLEARANCE"]
+
+#: The least separation ratio a relocated lost drone keeps from every other drone when
+#: a spot of its start cell allows it (2: twice the ellipsoid, room for the avoidance
+#: filter to act on a drone flying toward it).
+RELOCATION_CLEARANCE = 2.0
 
 
 def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
@@ -69,18 +75,35 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
     if avoidance is not None:
         backend.controller.acceleration_filter = avoidance
 
-    def relocation(agent: LostDroneAgent) -> Any:
-        # Several lost drones may share a start cell: each is put at its own formation
-        # offset there (one lost drone goes to the cell's centre, as in the paper).
+    # Where a relocated drone may be put in its start cell, when several are lost: its
+    # own formation offset first, then a lattice over the middle of the cell (well
+    # inside the border-sensing distance, so the relocation senses nothing).
+    half = 0.3 * spec.zone_size_m
+    ticks = np.linspace(-half, half, 9)
+    lattice = np.array([(dx, dy) for dx in ticks for dy in ticks])
+    weights = Ellipsoid(spec.separation_horizontal_m, spec.separation_vertical_m).inverse_squares
+
+    def relocation(agent: LostDroneAgent, positions: Any) -> Any:
+        # One lost drone goes to the cell's centre, as in the paper. Several may share
+        # a start cell, and another lost drone may already be flying there: the
+        # relocation must not put a drone inside another's separation ellipsoid (no
+        # filter can undo a breach made by teleporting). So it takes the first spot
+        # clear by RELOCATION_CLEARANCE, or else the clearest one.
         x, y = geo.centre(agent.loss.start)
-        if several:
-            ox, oy = run.offsets[agent.i]
-            x, y = x + ox, y + oy
-        return np.array([x, y, run.transit_altitude])
+        z = run.transit_altitude
+        if not several:
+            return np.array([x, y, z])
+        spots = np.add(np.vstack([run.offsets[agent.i], lattice]), (x, y))
+        spots = np.column_stack([spots, np.full(len(spots), z)])
+        others = np.delete(positions, agent.i, axis=0)
+        d = spots[:, None, :] - others[None, :, :]
+        least = np.sqrt(np.einsum("kjd,d,kjd->kj", d, weights, d)).min(axis=1)
+        clear = np.flatnonzero(least >= RELOCATION_CLEARANCE)
+        return spots[clear[0] if clear.size else int(np.argmax(least))]
 
     for agent in agents:
         if agent.loss.fault_time_s == 0.0:
-            init[agent.i] = relocation(agent)
+            init[agent.i] = relocation(agent, init)
     state = backend.reset(init)
     run.start_patrol(0.0)
 
@@ -88,7 +111,7 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
         # The fault: the drone leaves the swarm and is relocated to its start cell.
         run.members.remove(agent.i)
         run.drones[agent.i].pending_move = None
-        where = relocation(agent)
+        where = relocation(agent, state.positions)
         run.setpoints[agent.i] = where
         agent.fault(t)
         # It roams to its start cell's centre first (where it already is when alone).
