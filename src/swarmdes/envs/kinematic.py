@@ -10,8 +10,8 @@ is, the low-level behaviour of the hybrid loop's lost drone
 (:class:`swarmdes.sim.lost.LostDroneAgent`): to the zone centre, then searching toward
 the border its scan asks for, waiting there, crossing toward the neighbour's centre or
 returning to the centre, into the OR toward the re-entry depth. The event is *sensed*
-from positions with the simulation's :class:`~swarmdes.sim.geometry.Geometry` and its
-thresholds, in the same order as the hybrid loop senses them: a crossing past
+from positions by the hybrid loop's own rules (:class:`swarmdes.sim.sensing.PrimarySensing`,
+shared with the lost drone of the simulation) and thresholds: a crossing past
 ``hysteresis_m`` in every phase, ``b<OR>`` at ``reentry_depth_m`` inside the OR, the
 search ``s_d`` on arrival at the centre (``arrive_tol_m``), the border ``b_d`` within
 ``border_detect_m``; the return ``r`` is emitted at once.
@@ -44,24 +44,12 @@ from typing import Any
 
 from ..des.errors import ModelError
 from ..foundation.extras import require
-from ..mission.compass import (
-    DIRECTION_VECTORS,
-    NFZ_STATE,
-    RETURN_NAME,
-    border_name,
-    border_state,
-    move_name,
-    next_scan_direction,
-    opposite,
-    or_state,
-    reentry_name,
-    search_name,
-)
 from ..mission.grid import MapSpec
 from ..sim.backends import make_backend
 from ..sim.crazyflie import FlightLimits
 from ..sim.geometry import Geometry
 from ..sim.scenario import ScenarioSpec
+from ..sim.sensing import PrimarySensing
 from .world import RecoveryWorld
 
 np: Any = require("numpy", "envs")
@@ -174,16 +162,12 @@ class KinematicWorld(RecoveryWorld):
             dt=self.dt,
         )
         self.altitude = fs.altitude_m + fs.transit_climb_m
-        self.zone = start
-        self.target = self.geo.centre(start)
-        self.phase = "roam"
-        self.direction: str | None = None
-        self._setpoint = np.array([[self.target[0], self.target[1], self.altitude]])
+        # The hybrid loop's sensing rules, from their one home (sim.sensing).
+        self.sensing = PrimarySensing(self.geo, spec, fs, start, self._set_target)
+        target = self.sensing.target
+        self._setpoint = np.array([[target[0], target[1], self.altitude]])
         self._state = self.backend.reset(self._setpoint.copy())
         self._ticks = 0
-        self._b_or = border_state(spec.or_zone)
-        self._the_or = or_state(spec.or_zone)
-        self._reentry = reentry_name(spec.or_zone)
         self._max_ticks = int(MAX_FLIGHT_S / self.dt)
         self._gamma = 0
 
@@ -212,7 +196,9 @@ class KinematicWorld(RecoveryWorld):
         gm, ge, gd = (str(c) for c in game.states[self.state])
         for _ in range(self._max_ticks):
             pos = self._state.positions
-            sensed = self._sense(float(pos[0, 0]), float(pos[0, 1]), gamma, gm, ge, gd)
+            sensed = self.sensing.sense(
+                float(pos[0, 0]), float(pos[0, 1]), (gm, ge, gd), lambda: gamma
+            )
             if sensed is not None:
                 if sensed not in allowed:
                     raise ModelError(
@@ -224,66 +210,16 @@ class KinematicWorld(RecoveryWorld):
             self._ticks += 1
         raise ModelError(
             f"the kinematic drone sensed nothing in {MAX_FLIGHT_S:g} s "
-            f"(phase {self.phase}, zone {self.zone}, state {game.states[self.state]})"
+            f"(phase {self.sensing.phase}, zone {self.zone}, state {game.states[self.state]})"
         )
 
     def step(self, action: int) -> Any:
         self._gamma = self.action_mask_bits(action)
         return super().step(action)
 
-    def _go(self, target: tuple[float, float], phase: str) -> None:
-        self.target = target
-        self.phase = phase
+    def _set_target(self, target: tuple[float, float]) -> None:
         self._setpoint[0, 0], self._setpoint[0, 1] = target
 
-    def _sense(self, x: float, y: float, gamma: set[str], gm: str, ge: str, gd: str) -> str | None:
-        """The event the geometry produces at (x, y), if any, and the next behaviour.
-
-        The rules and their order are :meth:`swarmdes.sim.lost.LostDroneAgent._primary`'s
-        (crossings first, in every phase; then the re-entry; then the phase's own event);
-        ``gm, ge, gd`` is the plant's true state, which no flight changes.
-        """
-        geo, fs = self.geo, self.settings
-        if gm not in (self._b_or, self._the_or, NFZ_STATE):
-            d = geo.crossed(self.zone, x, y, fs.hysteresis_m)
-            if d is not None:
-                nb = self.spec.neighbour(self.zone, d)
-                if nb is not None:
-                    self.zone = nb
-                    if nb == self.spec.or_zone:
-                        inside = geo.border_point(nb, opposite(d), fs.reentry_depth_m * 2)
-                        self._go(inside, "enter")
-                    else:
-                        self._go(geo.centre(nb), "enter")
-                return move_name(d)
-        if gm == self._b_or:
-            if geo.depth_inside(self.spec.or_zone, x, y) >= fs.reentry_depth_m:
-                return self._reentry
-            return None
-        if self.phase in ("roam", "enter", "return"):
-            if Geometry.distance((x, y), self.target) > fs.arrive_tol_m:
-                return None
-            self.phase = "roam"
-            d = next_scan_direction(gd) if ge == "R" else None
-            if d is not None and search_name(d) in gamma:
-                self.direction = d
-                self._go(geo.border_point(self.zone, d, fs.border_detect_m * 0.5), "search")
-                return search_name(d)
-            return None
-        d = self.direction
-        assert d is not None
-        if self.phase == "search":
-            if geo.border_distance(self.zone, d, x, y) <= fs.border_detect_m:
-                self.phase = "border"
-                return border_name(d)
-            return None
-        if self.phase == "border":
-            if move_name(d) in gamma:
-                cx, cy = geo.centre(self.zone)
-                ux, uy = DIRECTION_VECTORS[d]
-                size = fs.zone_size_m
-                self._go((cx + ux * size, cy + uy * size), "cross")
-            elif RETURN_NAME in gamma:
-                self._go(geo.centre(self.zone), "return")
-                return RETURN_NAME
-        return None  # crossing: the crossing check above senses it
+    @property
+    def zone(self) -> int:
+        return self.sensing.zone

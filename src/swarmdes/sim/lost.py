@@ -12,18 +12,7 @@ automata, so the continuous layer cannot drift away from the DES model.
 from __future__ import annotations
 
 from ..mission.compass import (
-    DIRECTION_VECTORS,
     DIRECTIONS,
-    NFZ_STATE,
-    RETURN_NAME,
-    border_name,
-    border_state,
-    move_name,
-    next_scan_direction,
-    opposite,
-    or_state,
-    reentry_name,
-    search_name,
     signal_name,
     subzone_neighbour,
 )
@@ -31,8 +20,8 @@ from ..mission.navigation import navigation_plant
 from ..mission.primary import MissionRecoveryResult, start_state
 from ..mission.relaxed import MissionRelaxedResult
 from ..mission.stack import REGROUP_EVENT
-from .geometry import Geometry
 from .losses import LossSpec
+from .sensing import MOVE_NAMES, PrimarySensing
 from .swarm import DroneAgent, SwarmRun
 
 __all__ = ["LostDroneAgent"]
@@ -58,13 +47,13 @@ class LostDroneAgent:
         self.loss = loss
         spec = run.spec
         self.plant = navigation_plant(spec.map)
-        self.phase = "roam"
-        self.direction: str | None = None
-        self.zone = loss.start
-        self.target = run.geo.centre(loss.start)
-        self.b_or = border_state(spec.map.or_zone)
-        self.the_or = or_state(spec.map.or_zone)
-        self.reentry = reentry_name(spec.map.or_zone)
+        #: What the flight senses in primary recovery (the rules' one home).
+        self.sensing = PrimarySensing(
+            run.geo, spec.map, spec, loss.start, lambda target: run.set_target(self.i, target)
+        )
+        self.b_or = self.sensing.b_or
+        self.the_or = self.sensing.the_or
+        self.reentry = self.sensing.reentry
         self.regroup_due = 0.0
         self.in_unsafe = False
         self.moves: list[str] = []
@@ -93,6 +82,27 @@ class LostDroneAgent:
         self.run.log(t, self.i, "desync", "NOMINAL")
         if self.drone.mode == "STALL":
             self.run.log(t, self.i, "stall", "PRIMARY")
+
+    # The sensing state, read by the safety filter and the loop.
+    @property
+    def zone(self) -> int:
+        return self.sensing.zone
+
+    @property
+    def phase(self) -> str:
+        return self.sensing.phase
+
+    @property
+    def direction(self) -> str | None:
+        return self.sensing.direction
+
+    @property
+    def target(self) -> tuple[float, float]:
+        return self.sensing.target
+
+    @target.setter
+    def target(self, value: tuple[float, float]) -> None:
+        self.sensing.target = value
 
     def crossing(self) -> str | None:
         """The direction of the zone border the drone is crossing with its supervisor's
@@ -152,70 +162,18 @@ class LostDroneAgent:
         elif mode == "SECONDARY":
             self._secondary(t, x, y)
 
-    def _arrived(self, x: float, y: float) -> bool:
-        return Geometry.distance((x, y), self.target) <= self.run.spec.arrive_tol_m
-
-    def _go(self, target: tuple[float, float], phase: str) -> None:
-        self.target = target
-        self.phase = phase
-        self.run.set_target(self.i, target)
-
     def _primary(self, t: float, x: float, y: float) -> None:
-        geo, spec = self.run.geo, self.run.spec
-        gm, ge, gd = self.drone.outer
-        # Crossings are sensed in every phase: a drift across a border is an event too.
-        if gm not in (self.b_or, self.the_or, NFZ_STATE):
-            d = geo.crossed(self.zone, x, y, spec.hysteresis_m)
-            if d is not None:
-                if self.t_leave is None:
-                    self.t_leave = t
-                self.moves.append(move_name(d))
-                self.emit_outer(t, move_name(d))
-                nb = spec.map.neighbour(self.zone, d)
-                if nb is None:
-                    return
-                self.zone = nb
-                if nb == spec.map.or_zone:
-                    # Head for the OR interior; b<OR> fires at the re-entry depth.
-                    self._go(geo.border_point(nb, opposite(d), spec.reentry_depth_m * 2), "enter")
-                else:
-                    self._go(geo.centre(nb), "enter")
-                return
-        if gm == self.b_or:
-            if geo.depth_inside(spec.map.or_zone, x, y) >= spec.reentry_depth_m:
-                self.emit_outer(t, self.reentry)
-                self.t_reentry = t
-                self._enter_secondary(t, x, y)
+        event = self.sensing.sense(x, y, self.drone.outer, self.drone.ctrl.enabled)
+        if event is None:
             return
-        enabled = self.drone.ctrl.enabled()
-        if self.phase in ("roam", "enter", "return"):
-            if not self._arrived(x, y):
-                return
-            self.phase = "roam"
-            d = next_scan_direction(gd) if ge == "R" else None
-            if d is not None and search_name(d) in enabled:
-                self.direction = d
-                self.emit_outer(t, search_name(d))
-                self._go(geo.border_point(self.zone, d, spec.border_detect_m * 0.5), "search")
-            return
-        if self.phase == "search":
-            assert self.direction is not None
-            if geo.border_distance(self.zone, self.direction, x, y) <= spec.border_detect_m:
-                self.emit_outer(t, border_name(self.direction))
-                self.phase = "border"
-            return
-        if self.phase == "border":
-            assert self.direction is not None
-            d = self.direction
-            if move_name(d) in enabled:
-                cx, cy = geo.centre(self.zone)
-                ux, uy = DIRECTION_VECTORS[d]
-                # The neighbour's centre (also off the grid: the supervisor allowed it).
-                self._go((cx + ux * spec.zone_size_m, cy + uy * spec.zone_size_m), "cross")
-            elif RETURN_NAME in enabled:
-                self.emit_outer(t, RETURN_NAME)
-                self._go(geo.centre(self.zone), "return")
-            # otherwise: nothing enabled, hover at the border (stall)
+        if event in MOVE_NAMES:
+            if self.t_leave is None:
+                self.t_leave = t
+            self.moves.append(event)
+        self.emit_outer(t, event)
+        if event == self.reentry:
+            self.t_reentry = t
+            self._enter_secondary(t, x, y)
 
     def _enter_secondary(self, t: float, x: float, y: float) -> None:
         run, geo = self.run, self.run.geo
