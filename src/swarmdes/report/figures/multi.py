@@ -91,12 +91,18 @@ def lost_count_figure(
     ):
         for bar, k in zip(bars, ks, strict=True):
             t = by_k[k]
+            # inside the bar, upright: two counts of three digits side by side do not
+            # fit above a pair of bars
             a2.text(
                 bar.get_x() + bar.get_width() / 2,
-                bar.get_height() + 1.5,
+                max(bar.get_height(), 0.0) / 2
+                if bar.get_height() >= 40
+                else bar.get_height() + 1.5,
                 f"{t[key]}/{t[den]}",
                 ha="center",
-                va="bottom",
+                va="center" if bar.get_height() >= 40 else "bottom",
+                rotation=90,
+                color="white" if bar.get_height() >= 40 else "black",
                 fontsize=7,
             )
     a2.set_xticks(x, labels)
