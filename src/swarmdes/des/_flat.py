@@ -93,9 +93,11 @@ def flat_supcon(
     init = sum(number[i][c.initial] * radix[i] for i, c in enumerate(comps))
     index: dict[int, int] = {init: 0}
     order: list[int] = [init]
-    src: list[int] = []
-    evs: list[str] = []
-    dst: list[int] = []
+    # transitions (source, event, target), and the reverse adjacency the fixpoint
+    # walks (all events, uncontrollable ones), grown as states are found: one pass
+    trans: list[tuple[int, str, int]] = []
+    rev_all: list[list[int]] = [[]]
+    rev_unc: list[list[int]] = [[]]
     bad: list[int] = []
     k = 0
     while k < len(order):
@@ -129,17 +131,14 @@ def flat_supcon(
                     j = len(order)
                     index[nxt] = j
                     order.append(nxt)
-                src.append(k)
-                evs.append(ev)
-                dst.append(j)
+                    rev_all.append([])
+                    rev_unc.append([])
+                trans.append((k, ev, j))
+                rev_all[j].append(k)
+                if is_unc:
+                    rev_unc[j].append(k)
         k += 1
     n = len(order)
-    rev_all: list[list[int]] = [[] for _ in range(n)]
-    rev_unc: list[list[int]] = [[] for _ in range(n)]
-    for s, ev, d in zip(src, evs, dst, strict=True):
-        rev_all[d].append(s)
-        if unc_by_name[ev]:
-            rev_unc[d].append(s)
     # marked product states: the codes of all combinations of marked component states
     # (usually few), looked up; by state when the combinations outnumber the states
     marked_digits = [sorted(number[i][q] for q in c.marked) for i, c in enumerate(comps)]
@@ -191,27 +190,27 @@ def flat_supcon(
         if not blocking:
             break
         close_unc(blocking)
-    n_trans = len(src)
+    n_trans = len(trans)
     if removed[0]:
         empty = Automaton.empty(name, alphabet)
         return 0, 0, n, n_trans, iterations, lambda: empty
     # the supervisor: what is reachable from the initial state within the kept states
-    out: list[list[int]] = [[] for _ in range(n)]
-    for t, (s, d) in enumerate(zip(src, dst, strict=True)):
-        if not removed[s] and not removed[d]:
-            out[s].append(t)
+    out: list[list[tuple[int, str, int]]] = [[] for _ in range(n)]
+    for tr in trans:
+        if not removed[tr[0]] and not removed[tr[2]]:
+            out[tr[0]].append(tr)
     seen = bytearray(n)
     seen[0] = 1
     keep = [0]
     q = 0
     while q < len(keep):
-        for t in out[keep[q]]:
-            d = dst[t]
+        for tr in out[keep[q]]:
+            d = tr[2]
             if not seen[d]:
                 seen[d] = 1
                 keep.append(d)
         q += 1
-    kept_trans = [t for s in keep for t in out[s]]
+    kept_trans = [tr for s in keep for tr in out[s]]
 
     def build() -> Automaton:
         def label(code: int) -> tuple[Any, Any]:
@@ -221,12 +220,12 @@ def flat_supcon(
             return (p, sp)
 
         labels = {s: label(order[s]) for s in keep}
-        trans = tuple((labels[src[t]], evs[t], labels[dst[t]]) for t in kept_trans)
+        labelled = tuple((labels[s], ev, labels[d]) for s, ev, d in kept_trans)
         return Automaton(
             name,
             tuple(labels[s] for s in keep),
             alphabet,
-            trans,
+            labelled,
             labels[0],
             frozenset(labels[s] for s in keep if marked[s]),
         )
