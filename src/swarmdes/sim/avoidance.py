@@ -92,13 +92,12 @@ class Avoidance:
 
     # -- the half-spaces -----------------------------------------------------------------
 
-    def _zone_box(self, i: int, zone: int, open_side: str | None) -> list[Halfspace]:
-        geo, spec = self.run.geo, self.run.spec
-        cx, cy = geo.centre(zone)
-        # Short of the border itself, not of the sensed crossing (which lies a
-        # hysteresis beyond it): the run monitor counts an entry into an unsafe zone
-        # where the drone is, and the filter must never push a drone into one.
-        reach = spec.zone_size_m / 2 - _MARGIN
+    @staticmethod
+    def _square(
+        i: int, centre: tuple[float, float], reach: float, open_side: str | None
+    ) -> list[Halfspace]:
+        """Drone ``i`` within ``reach`` of ``centre`` on every side but ``open_side``."""
+        cx, cy = centre
         out = []
         for d in DIRECTIONS:
             if d == open_side:
@@ -107,19 +106,18 @@ class Avoidance:
             out.append(Halfspace(i, (ux, uy, 0.0), ux * cx + uy * cy + reach))
         return out
 
+    def _zone_box(self, i: int, zone: int, open_side: str | None) -> list[Halfspace]:
+        # Short of the border itself, not of the sensed crossing (which lies a
+        # hysteresis beyond it): the run monitor counts an entry into an unsafe zone
+        # where the drone is, and the filter must never push a drone into one.
+        reach = self.run.spec.zone_size_m / 2 - _MARGIN
+        return self._square(i, self.run.geo.centre(zone), reach, open_side)
+
     def _subzone_box(self, i: int, sub: str, moving: str | None) -> list[Halfspace]:
-        geo, spec = self.run.geo, self.run.spec
-        cx, cy = geo.subzone_centre(sub)
         # Short of the line toward another sub-zone (a crossing is an inner move) and
         # short of the OR's own border (as a zone's box, above).
-        reach = spec.zone_size_m / 4 - _MARGIN
-        out = []
-        for d in DIRECTIONS:
-            if d == moving:
-                continue
-            ux, uy = DIRECTION_VECTORS[d]
-            out.append(Halfspace(i, (ux, uy, 0.0), ux * cx + uy * cy + reach))
-        return out
+        reach = self.run.spec.zone_size_m / 4 - _MARGIN
+        return self._square(i, self.run.geo.subzone_centre(sub), reach, moving)
 
     def refresh(self) -> None:
         """Recompute every drone's half-spaces from the run's current discrete state.
