@@ -53,3 +53,20 @@ def test_toml_and_json_round_trip(tmp_path: Path) -> None:
         load_map(tmp_path / "bad.toml")
     with pytest.raises(ModelError, match="unknown key"):
         MapSpec.from_dict({"colour": 1})
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: MapSpec(rows=10**5000),
+        lambda: MapSpec(or_zone=10**400),
+        lambda: MapSpec(unsafe_zones=(10**400,)),
+        lambda: MapSpec().check_zone(10**5000),
+    ],
+)
+def test_a_huge_integer_is_named_by_its_size_not_printed(make) -> None:  # type: ignore[no-untyped-def]
+    """One short line: a 5,000-digit value once ended in CPython's int-to-str
+    ValueError, and a 400-digit one filled the message."""
+    with pytest.raises(ModelError) as err:
+        make()
+    assert "digits>" in str(err.value) and len(str(err.value)) < 200

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..des.errors import ModelError
+from ..foundation.validation import shown
 from .compass import GRID_OFFSETS, SUBZONES
 
 __all__ = ["MapSpec", "ZoneEstimate", "load_map", "parse_zone_list"]
@@ -45,27 +46,27 @@ class MapSpec:
         for key in ("rows", "cols", "or_zone"):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, int):
-                raise ModelError(f"map: {key} must be an integer, got {value!r}")
+                raise ModelError(f"map: {key} must be an integer, got {shown(value)}")
         if not 1 <= self.rows <= _MAX_SIDE or not 1 <= self.cols <= _MAX_SIDE:
             raise ModelError(
                 f"map: rows and cols must be between 1 and {_MAX_SIDE}, "
-                f"got {self.rows} x {self.cols}"
+                f"got {shown(self.rows)} x {shown(self.cols)}"
             )
         if self.rows * self.cols < 2:
             raise ModelError("map: a map needs at least two zones (the OR and one BZ zone)")
         if not 1 <= self.or_zone <= self.num_zones:
             raise ModelError(
-                f"map: or_zone {self.or_zone} is outside the {self.rows} x {self.cols} grid"
+                f"map: or_zone {shown(self.or_zone)} is outside the {self.rows} x {self.cols} grid"
             )
         unsafe = tuple(self.unsafe_zones)
         object.__setattr__(self, "unsafe_zones", unsafe)
         seen: set[int] = set()
         for z in unsafe:
             if isinstance(z, bool) or not isinstance(z, int):
-                raise ModelError(f"map: unsafe zone {z!r} is not an integer")
+                raise ModelError(f"map: unsafe zone {shown(z)} is not an integer")
             if not 1 <= z <= self.num_zones:
                 raise ModelError(
-                    f"map: unsafe zone {z} is outside the {self.rows} x {self.cols} grid"
+                    f"map: unsafe zone {shown(z)} is outside the {self.rows} x {self.cols} grid"
                 )
             if z == self.or_zone:
                 raise ModelError(f"map: unsafe zone {z} is the OR zone")
@@ -112,10 +113,11 @@ class MapSpec:
 
     def check_zone(self, zone: int) -> None:
         if isinstance(zone, bool) or not isinstance(zone, int):
-            raise ModelError(f"zone {zone!r} is not a zone number (an integer)")
+            raise ModelError(f"zone {shown(zone)} is not a zone number (an integer)")
         if not 1 <= zone <= self.num_zones:
             raise ModelError(
-                f"zone {zone!r} is outside the {self.rows} x {self.cols} map (1..{self.num_zones})"
+                f"zone {shown(zone)} is outside the {self.rows} x {self.cols} map "
+                f"(1..{self.num_zones})"
             )
 
     def validate_estimate(self, zones: Iterable[int]) -> ZoneEstimate:
