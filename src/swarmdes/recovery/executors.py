@@ -13,7 +13,8 @@ its alphabet. :class:`RelaxedExecutor` runs the finite-memory strategy of the re
 
 from __future__ import annotations
 
-from collections.abc import Hashable
+from collections.abc import Hashable, Mapping
+from typing import Any
 
 from ..des.automaton import Automaton, State
 from ..des.errors import ModelError
@@ -54,6 +55,32 @@ class SupervisorExecutor:
 
     def reset(self) -> None:
         raise NotImplementedError
+
+
+def _strategy_step(
+    executor: Any, observable: dict[str, bool], step: Mapping[Any, Any], state: Any, event: str
+) -> Any:
+    """The state a strategy executor (:class:`RecoveryExecutor`,
+    :class:`RelaxedExecutor`) moves to on ``event``: unchanged for an unobservable
+    event; :class:`DesynchronizationError` for an event outside the alphabet, after
+    the target, not enabled, or with no successor in ``step``."""
+
+    def refused(*reason: str) -> DesynchronizationError:
+        # the estimate is computed only for the error (this runs on every event)
+        return DesynchronizationError(event, executor.estimate, executor.name, *reason)
+
+    if event not in observable:
+        raise refused("is not in the supervisor's alphabet")
+    if executor.at_target:
+        raise refused("arrived after the recovery target")
+    if event not in executor.enabled():
+        raise refused()
+    if not observable[event]:
+        return state
+    nxt = step.get((state, event))
+    if nxt is None:
+        raise refused("is not possible in any state of the estimate")
+    return nxt
 
 
 class AutomatonExecutor(SupervisorExecutor):
@@ -152,24 +179,7 @@ class RecoveryExecutor(SupervisorExecutor):
         return frozenset(out)
 
     def observe(self, event: str) -> None:
-        if event not in self._observable:
-            raise DesynchronizationError(
-                event, self.estimate, self.name, "is not in the supervisor's alphabet"
-            )
-        if self.at_target:
-            raise DesynchronizationError(
-                event, self.estimate, self.name, "arrived after the recovery target"
-            )
-        if event not in self.enabled():
-            raise DesynchronizationError(event, self.estimate, self.name)
-        if not self._observable[event]:
-            return
-        nxt = self.supervisor.step.get((self.y, event))
-        if nxt is None:
-            raise DesynchronizationError(
-                event, self.estimate, self.name, "is not possible in any state of the estimate"
-            )
-        self.y = nxt
+        self.y = _strategy_step(self, self._observable, self.supervisor.step, self.y, event)
 
     def reset(self) -> None:
         self.y = self.supervisor.y0
@@ -226,24 +236,7 @@ class RelaxedExecutor(SupervisorExecutor):
         return self.strategy.enabled(self.q)
 
     def observe(self, event: str) -> None:
-        if event not in self._observable:
-            raise DesynchronizationError(
-                event, self.estimate, self.name, "is not in the supervisor's alphabet"
-            )
-        if self.at_target:
-            raise DesynchronizationError(
-                event, self.estimate, self.name, "arrived after the recovery target"
-            )
-        if event not in self.enabled():
-            raise DesynchronizationError(event, self.estimate, self.name)
-        if not self._observable[event]:
-            return
-        nxt = self.strategy.step.get((self.q, event))
-        if nxt is None:
-            raise DesynchronizationError(
-                event, self.estimate, self.name, "is not possible in any state of the estimate"
-            )
-        self.q = nxt
+        self.q = _strategy_step(self, self._observable, self.strategy.step, self.q, event)
 
     def reset(self) -> None:
         self.q = self.strategy.initial
