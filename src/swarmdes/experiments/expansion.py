@@ -85,6 +85,52 @@ class CampaignRun:
         }
 
 
+class _Runs:
+    """The runs of one expansion as they are built: the run budget, the seconds budget
+    and the keys seen (both expansions build each run through these three steps)."""
+
+    def __init__(self, spec: CampaignSpec, deadline: _Deadline) -> None:
+        self.spec = spec
+        self.deadline = deadline
+        self.runs: list[CampaignRun] = []
+        self.keys: dict[str, int] = {}
+
+    def next_index(self, what: str) -> int:
+        """The index of the next run, refused past ``campaign.max_runs`` or the deadline."""
+        idx = len(self.runs)
+        self.deadline.check(what, idx)
+        if idx >= self.spec.max_runs:
+            raise ModelError(
+                f"{self.spec.source}: the campaign expands to more than "
+                f"campaign.max_runs = {self.spec.max_runs} runs"
+            )
+        return idx
+
+    def build(self, changes: Mapping[str, Any], where: str) -> Any:
+        """The base spec with ``changes``; an invalid one is named by ``where``."""
+        from ..sim.scenario import ScenarioSpec
+
+        src = self.spec.source
+        try:
+            return ScenarioSpec(**{**_shallow(self.spec.base), **changes})
+        except ModelError as err:
+            raise ModelError(f"{src}: {where}: {str(err).split(': ', 1)[-1]}") from None
+        except TypeError as err:
+            raise ModelError(f"{src}: sweep: {err}") from None
+
+    def add(self, run_spec: Any, axes: dict[str, Any], described: str) -> None:
+        """Keep the run, refusing a second run of the same scenario."""
+        idx = len(self.runs)
+        key = spec_key(run_spec)
+        if key in self.keys:
+            raise ModelError(
+                f"{self.spec.source}: sweep: runs {self.keys[key]} and {idx} are the same "
+                f"scenario ({described})"
+            )
+        self.keys[key] = idx
+        self.runs.append(CampaignRun(idx, key, run_spec, axes))
+
+
 def expand(
     spec: CampaignSpec, max_seconds: float | None = EXPANSION_MAX_SECONDS
 ) -> list[CampaignRun]:
@@ -94,7 +140,6 @@ def expand(
     than ``campaign.max_runs`` runs before building any, and one whose expansion takes
     more than ``max_seconds``.
     """
-    from ..sim.scenario import ScenarioSpec
 
     deadline = _Deadline(spec.source, max_seconds)
     if spec.lost_counts:
@@ -131,8 +176,7 @@ def expand(
                     f"{len(plan) + 1} estimates, {per_start} runs per start zone)"
                 )
             plan.append((m, estimate, starts))
-    runs: list[CampaignRun] = []
-    keys: dict[str, int] = {}
+    built = _Runs(spec, deadline)
     used_starts: set[int] = set()
     for m, estimate, starts in plan:
         if not starts:
@@ -144,13 +188,7 @@ def expand(
         used_starts.update(starts)
         combos = itertools.product(starts, lost, faults, seeds, backends, controllers, other_values)
         for start, drone, fault, seed, backend, controller, values in combos:
-            idx = len(runs)
-            deadline.check("runs built", idx)
-            if idx >= spec.max_runs:
-                raise ModelError(
-                    f"{src}: the campaign expands to more than "
-                    f"campaign.max_runs = {spec.max_runs} runs"
-                )
+            idx = built.next_index("runs built")
             changes: dict[str, Any] = dict(zip(other_keys, values, strict=True))
             changes.update(
                 name=f"{spec.name}#{idx:05d}",
@@ -164,14 +202,8 @@ def expand(
             )
             if fault is not None:
                 changes["fault_time_s"] = fault
-            try:
-                run_spec = ScenarioSpec(**{**_shallow(spec.base), **changes})
-            except ModelError as err:
-                raise ModelError(
-                    f"{src}: sweep: {_describe(changes, other_keys)}: {str(err).split(': ', 1)[-1]}"
-                ) from None
-            except TypeError as err:
-                raise ModelError(f"{src}: sweep: {err}") from None
+            described = _describe(changes, other_keys)
+            run_spec = built.build(changes, f"sweep: {described}")
             axes = {
                 "map": m.name,
                 "estimate": ",".join(map(str, estimate)),
@@ -184,24 +216,16 @@ def expand(
                 "controller": controller,
                 **dict(zip(other_keys, values, strict=True)),
             }
-            key = spec_key(run_spec)
-            if key in keys:
-                raise ModelError(
-                    f"{src}: sweep: runs {keys[key]} and {idx} are the same "
-                    f"scenario ({_describe(changes, other_keys)})"
-                )
-            keys[key] = idx
-            runs.append(CampaignRun(idx, key, run_spec, axes))
+            built.add(run_spec, axes, described)
     if isinstance(spec.starts, tuple):
         for z in spec.starts:
             if z not in used_starts:
                 raise ModelError(f"{src}: sweep.start: zone {z} is in no estimate of the campaign")
-    return runs
+    return built.runs
 
 
 def _expand_losses(spec: CampaignSpec, deadline: _Deadline) -> list[CampaignRun]:
     """The runs of a campaign with a ``lost_count`` axis (see the module)."""
-    from ..sim.scenario import ScenarioSpec
 
     src = spec.source
     maps = list(spec.maps) or [spec.base.map]
@@ -217,8 +241,7 @@ def _expand_losses(spec: CampaignSpec, deadline: _Deadline) -> list[CampaignRun]
             f"{src}: the campaign is too large: it expands to {total} runs, more than "
             f"campaign.max_runs = {spec.max_runs}"
         )
-    runs: list[CampaignRun] = []
-    keys: dict[str, int] = {}
+    built = _Runs(spec, deadline)
     for m in maps:
         pool = _estimates_for(spec, m, spec.max_runs, deadline)
         drawn: dict[tuple[int, int], list[tuple[Any, ...]]] = {}
@@ -226,13 +249,7 @@ def _expand_losses(spec: CampaignSpec, deadline: _Deadline) -> list[CampaignRun]
             for k in spec.lost_counts:
                 combos = itertools.product(seeds, backends, controllers, other_values)
                 for seed, backend, controller, values in combos:
-                    idx = len(runs)
-                    deadline.check("runs", idx)
-                    if idx >= spec.max_runs:
-                        raise ModelError(
-                            f"{src}: the campaign expands to more than "
-                            f"campaign.max_runs = {spec.max_runs} runs"
-                        )
+                    idx = built.next_index("runs")
                     changes: dict[str, Any] = dict(zip(other_keys, values, strict=True))
                     drones = changes.get("drones", spec.base.drones)
                     if (k, drones) not in drawn:
@@ -246,15 +263,9 @@ def _expand_losses(spec: CampaignSpec, deadline: _Deadline) -> list[CampaignRun]
                         backend=backend,
                         controller=controller,
                     )
-                    try:
-                        run_spec = ScenarioSpec(**{**_shallow(spec.base), **changes})
-                    except ModelError as err:
-                        raise ModelError(
-                            f"{src}: sweep.lost_count: map={m.name} k={k} draw={draw}: "
-                            f"{str(err).split(': ', 1)[-1]}"
-                        ) from None
-                    except TypeError as err:
-                        raise ModelError(f"{src}: sweep: {err}") from None
+                    run_spec = built.build(
+                        changes, f"sweep.lost_count: map={m.name} k={k} draw={draw}"
+                    )
                     axes = {
                         "map": m.name,
                         "lost_count": k,
@@ -267,15 +278,8 @@ def _expand_losses(spec: CampaignSpec, deadline: _Deadline) -> list[CampaignRun]
                         "controller": controller,
                         **dict(zip(other_keys, values, strict=True)),
                     }
-                    key = spec_key(run_spec)
-                    if key in keys:
-                        raise ModelError(
-                            f"{src}: sweep: runs {keys[key]} and {idx} are the same "
-                            f"scenario ({axes['losses']})"
-                        )
-                    keys[key] = idx
-                    runs.append(CampaignRun(idx, key, run_spec, axes))
-    return runs
+                    built.add(run_spec, axes, axes["losses"])
+    return built.runs
 
 
 #: How often a draw that repeats an earlier one of the same k is drawn again.

@@ -30,7 +30,7 @@ from ..foundation.errors import SwarmdesWarning
 from ..mission.catalogue import TableRow, trial
 from .executors import Executor, Finished, InlineExecutor, LocalExecutor, emit
 from .progress import TextProgress
-from .records import flatten_run
+from .records import _RECORD_KEYS, flatten_run
 from .store import spec_key
 
 __all__ = [
@@ -46,25 +46,9 @@ __all__ = [
 #: Sub-directory of the output directory holding one JSON file per finished run.
 RUNS_DIR = "runs"
 #: The fields of a results.json row taken from the run's flat record, in file order.
-_RUN_FIELDS = (
-    "recoverable",
-    "reason",
-    "moves",
-    "recovery_time_s",
-    "secondary_time_s",
-    "stalled",
-    "rejoined",
-    "ok",
-    "violations",
-    "violation_details",
-    "lost_drone",
-    "min_separation_m",
-    "sim_seconds",
-    "cpu_seconds",
-    "backend",
-    "controller",
-    "seed",
-)
+# (the record's keys but the violations' kinds, which results.json rows never had: one
+# list of the keys, records._RECORD_KEYS)
+_RUN_FIELDS = tuple(key for key in _RECORD_KEYS if key != "violation_kinds")
 
 
 @dataclass(frozen=True)
