@@ -145,9 +145,18 @@ def _init_local_worker(channel: Any, parent: int | None = None) -> None:
 class Batch(Iterator[Finished[T, R]], Generic[T, R]):
     """The tasks of one :meth:`Executor.map` call; iterate for each as it finishes."""
 
-    def __init__(self, stream: TextIO | None) -> None:
+    def __init__(self, items: Iterable[T], stream: TextIO | None, queued: int = 1) -> None:
         self.interrupted = False
         self._stream = stream
+        self._items = iter(items)
+        self._queued = queued  # tasks in flight at most
+
+    def _take(self, in_flight: int) -> Any:
+        """The next item to start, or ``_END`` once interrupted, full or exhausted (an
+        item is taken -- e.g. claimed in a shared store -- only when it can start)."""
+        if self.interrupted or in_flight >= self._queued:
+            return _END
+        return next(self._items, _END)
 
     def __iter__(self) -> Batch[T, R]:
         return self
@@ -216,14 +225,13 @@ class _InlineBatch(Batch[T, R]):
         on_message: Callable[[Any], None] | None,
         stream: TextIO | None,
     ) -> None:
-        super().__init__(stream)
+        super().__init__(items, stream)
         self._fn = fn
-        self._items = iter(items)
         self._on_message = on_message
 
     def _next(self) -> Finished[T, R]:
         global _SINK
-        item: Any = _END if self.interrupted else next(self._items, _END)
+        item = self._take(0)
         if item is _END:
             raise StopIteration
         previous, _SINK = _SINK, self._on_message
@@ -248,11 +256,9 @@ class _LocalBatch(Batch[T, R]):
         on_message: Callable[[Any], None] | None,
         stream: TextIO | None,
     ) -> None:
-        super().__init__(stream)
+        super().__init__(items, stream, _QUEUED_PER_WORKER * workers)
         self._fn = fn
-        self._items = iter(items)
         self._on_message = on_message
-        self._queued = _QUEUED_PER_WORKER * workers
         self._pending: dict[Future[R], T] = {}  # submitted, not handed out yet
         self._ready: deque[Finished[T, R]] = deque()
         self._pids: set[int] = set()
@@ -267,10 +273,7 @@ class _LocalBatch(Batch[T, R]):
         self._fill()
 
     def _fill(self) -> None:
-        while not self.interrupted and len(self._pending) < self._queued:
-            item: Any = next(self._items, _END)
-            if item is _END:
-                return
+        while (item := self._take(len(self._pending))) is not _END:
             self._pending[self._pool.submit(self._fn, item)] = item
 
     def _next(self) -> Finished[T, R]:
@@ -332,25 +335,20 @@ class _DaskBatch(Batch[T, R]):
     ) -> None:
         from dask.distributed import as_completed
 
-        super().__init__(stream)
-        self._client = client
-        self._fn = fn
-        self._items = iter(items)
         try:
             threads = sum(client.nthreads().values())
         except Exception:  # pragma: no cover - a scheduler that cannot say
             threads = 1
-        self._queued = max(2, _QUEUED_PER_WORKER * threads)
+        super().__init__(items, stream, max(2, _QUEUED_PER_WORKER * threads))
+        self._client = client
+        self._fn = fn
         self._by_key: dict[Any, T] = {}
         self._futures: list[Any] = []
         self._finished = as_completed()
         self._fill()
 
     def _fill(self) -> None:
-        while not self.interrupted and len(self._by_key) < self._queued:
-            item: Any = next(self._items, _END)
-            if item is _END:
-                return
+        while (item := self._take(len(self._by_key))) is not _END:
             fut = self._client.submit(self._fn, item, pure=False)
             self._by_key[fut.key] = item
             self._futures.append(fut)
