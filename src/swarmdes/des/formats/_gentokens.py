@@ -8,6 +8,7 @@ read as one. See :mod:`swarmdes.des.formats.gen` for the facts and their sources
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..errors import FormatError
@@ -242,6 +243,56 @@ class _Lexer:
         if empty:
             self._pending.append(_Tok("end", name, line, start=self.pos, end=self.pos))
         return tok
+
+
+#: Flag tags of an event in libFAUDES's XML-like form (``<Controllable/>``, ...).
+_FLAG_TAGS = ("Controllable", "Observable", "Forcible", "HighLevel", "LowLevel")
+
+
+def read_event_flags(
+    lx: _Lexer, controllable: bool, observable: bool, expect_end: Callable[[str], _Tok]
+) -> tuple[bool, bool, str]:
+    """The flags after an event name: ``(controllable, observable, extra letters)``.
+
+    ``+CO+`` option letters (``C``/``c``, ``O``/``o``; later checks win as in
+    libFAUDES, the other letters are returned to be kept), a hex integer (bit 0x01
+    controllable, 0x02 observable) or flag tags; none: the given defaults.
+    """
+    tok = lx.peek()
+    if tok.kind == "opt":
+        lx.next()
+        flags = tok.value
+        extra = "".join(ch for ch in flags if ch not in "CcOo")
+        if "C" in flags:
+            controllable = True
+        if "c" in flags:
+            controllable = False
+        if "O" in flags:
+            observable = True
+        if "o" in flags:
+            observable = False
+        return controllable, observable, extra
+    if tok.kind == "str" and tok.hex and not tok.quoted:
+        lx.next()
+        assert tok.integer is not None
+        return bool(tok.integer & 0x01), bool(tok.integer & 0x02), ""
+    while tok.kind == "begin" and tok.value in (*_FLAG_TAGS, "Flags"):
+        lx.next()
+        number = lx.integer(tok.attrs.get("value", "true"), tok.line)[0]
+        on = number != 0 if number is not None else True
+        if tok.value == "Controllable":
+            controllable = on
+        elif tok.value == "Observable":
+            observable = on
+        elif tok.value == "Flags":
+            while lx.peek().kind == "str":
+                word = lx.next()
+                if word.integer is not None:
+                    controllable = bool(word.integer & 0x01)
+                    observable = bool(word.integer & 0x02)
+        expect_end(tok.value)
+        tok = lx.peek()
+    return controllable, observable, ""
 
 
 def is_valid_symbol(name: str) -> bool:

@@ -47,6 +47,7 @@ from ._gentokens import (
     _symbol_problem,
     _Tok,
     is_valid_symbol,
+    read_event_flags,
 )
 from ._genwrite import gen_text, write_gen
 from ._genxml import read_xml_states, read_xml_transitions, xml_state_ref
@@ -82,7 +83,6 @@ _SECTION_ALIASES = {
 GENERATOR_TAGS = ("Generator", "cGenerator", "aGenerator", "vGenerator", "System")
 """Root sections read as a generator: libFAUDES reads each when given the label, and
 its tutorials hold files of every one (``cGenerator::Write`` and friends)."""
-_FLAG_TAGS = ("Controllable", "Observable", "Forcible", "HighLevel", "LowLevel")
 
 
 class _GenReader:
@@ -282,40 +282,9 @@ class _GenReader:
         return automaton
 
     def read_event_flags(self, controllable: bool, observable: bool) -> tuple[bool, bool]:
-        tok = self.lx.peek()
-        if tok.kind == "opt":
-            self.lx.next()
-            flags = tok.value
-            self.extra_flags = "".join(ch for ch in flags if ch not in "CcOo")
-            if "C" in flags:
-                controllable = True
-            if "c" in flags:
-                controllable = False
-            if "O" in flags:
-                observable = True
-            if "o" in flags:
-                observable = False
-            return controllable, observable
-        if tok.kind == "str" and tok.hex and not tok.quoted:
-            self.lx.next()
-            assert tok.integer is not None
-            return bool(tok.integer & 0x01), bool(tok.integer & 0x02)
-        while tok.kind == "begin" and tok.value in (*_FLAG_TAGS, "Flags"):
-            self.lx.next()
-            number = self.lx.integer(tok.attrs.get("value", "true"), tok.line)[0]
-            on = number != 0 if number is not None else True
-            if tok.value == "Controllable":
-                controllable = on
-            elif tok.value == "Observable":
-                observable = on
-            elif tok.value == "Flags":
-                while self.lx.peek().kind == "str":
-                    word = self.lx.next()
-                    if word.integer is not None:
-                        controllable = bool(word.integer & 0x01)
-                        observable = bool(word.integer & 0x02)
-            self.expect_end(tok.value)
-            tok = self.lx.peek()
+        controllable, observable, self.extra_flags = read_event_flags(
+            self.lx, controllable, observable, self.expect_end
+        )
         return controllable, observable
 
     def add_event(self, name: str, controllable: bool, observable: bool, line: int) -> None:
