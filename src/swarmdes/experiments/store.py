@@ -33,12 +33,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import socket
 import sqlite3
-import threading
 import time
-import uuid
 import warnings
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -46,6 +42,7 @@ from typing import Any
 
 from ..des.errors import ModelError
 from ..foundation.errors import SwarmdesWarning
+from .claims import CLAIM_LEASE_S, ClaimLease, is_stale
 
 __all__ = [
     "SCHEMA_VERSION",
@@ -64,8 +61,6 @@ __all__ = [
 #: min_separation_ratio, unsafe_entries) and the relaxed recoverability columns
 #: ``saved`` and ``expected_kinds`` (issue 12).
 SCHEMA_VERSION = 3
-#: Seconds a claim lives without a heartbeat of its driver (which beats every quarter).
-CLAIM_LEASE_S = 300.0
 #: The ``kind`` written to ``meta``: tells a swarmdes store from any other SQLite file.
 STORE_KIND = "swarmdes-campaign-store"
 #: Spec fields that do not change what a run computes, so they stay out of its key.
@@ -485,7 +480,8 @@ class ResultStore:
             held = self._db.execute(
                 "SELECT owner, heartbeat FROM claims WHERE key = ?", (key,)
             ).fetchone()
-            if held is not None and held[0] != owner and not _stale(held[0], held[1], now, lease_s):
+            taken = held is not None and held[0] != owner
+            if taken and not is_stale(held[0], held[1], now, lease_s):
                 return False
             self._db.execute(
                 "INSERT INTO claims VALUES (?, ?, ?) ON CONFLICT(key) DO UPDATE SET "
@@ -572,58 +568,3 @@ def _strict_json(value: Any, sort_keys: bool = False, where: str = "") -> str:
         return json.dumps(value, sort_keys=sort_keys, allow_nan=False)
     except ValueError as err:
         raise ModelError(f"{where}: not strict JSON: {err}") from None
-
-
-def _stale(owner: str, heartbeat: float, now: float, lease_s: float) -> bool:
-    """A claim whose driver stopped beating, or is a dead process of this machine."""
-    if now - heartbeat > lease_s:
-        return True
-    host, _, rest = owner.partition(":")
-    pid_text = rest.split(":", 1)[0]
-    if host != socket.gethostname() or not pid_text.isdigit():
-        return False
-    try:
-        os.kill(int(pid_text), 0)
-    except ProcessLookupError:
-        return True
-    except PermissionError:
-        return False
-    return False
-
-
-class ClaimLease:
-    """The claims of one driver: its ``owner`` name, a heartbeat thread that renews
-    them every quarter of the lease (on its own connection), and their release on exit.
-    """
-
-    def __init__(self, store: ResultStore, lease_s: float = CLAIM_LEASE_S) -> None:
-        self.store = store
-        self.lease_s = lease_s
-        self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:12]}"
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._beat, name="store-heartbeat", daemon=True)
-
-    def claim(self, key: str) -> bool:
-        return self.store.claim(key, self.owner, self.lease_s)
-
-    def _beat(self) -> None:
-        db = sqlite3.connect(str(self.store.path), timeout=60.0, isolation_level=None)
-        try:
-            while not self._stop.wait(self.lease_s / 4):
-                try:
-                    db.execute(
-                        "UPDATE claims SET heartbeat = ? WHERE owner = ?", (time.time(), self.owner)
-                    )
-                except sqlite3.Error:  # pragma: no cover - busy beyond the timeout
-                    pass
-        finally:
-            db.close()
-
-    def __enter__(self) -> ClaimLease:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._stop.set()
-        self._thread.join()
-        self.store.release(self.owner)
