@@ -1,5 +1,5 @@
 """File formats of the DES core: libFAUDES ``.gen``, Waters ``.wmod``, UMDES ``.fsm``,
-swarmdes JSON, and DOT (write-only).
+Eclipse ESCET CIF ``.cif``, swarmdes JSON, and DOT (write-only).
 
 :func:`read_model` and :func:`write_model` pick the format by the file extension.
 Every malformed input raises :class:`~swarmdes.des.FormatError` whose ``str`` is
@@ -23,7 +23,7 @@ from ..nondeterministic import NondeterministicAutomaton, as_nondeterministic
 from ._io import PathLike
 
 if TYPE_CHECKING:
-    from .cif import cif_text, parse_cif, read_cif, write_cif
+    from .cif import cif_text, parse_cif, parse_cif_nd, read_cif, read_cif_nd, write_cif
     from .dot import dot_text, write_dot
     from .fsm import fsm_text, parse_fsm, read_fsm, read_fsm_nd, write_fsm
     from .gen import gen_text, parse_gen, parse_gen_nd, read_gen, read_gen_nd, write_gen
@@ -79,12 +79,16 @@ __all__ = [
     "write_cif",
     "parse_cif",
     "cif_text",
+    "read_cif_nd",
+    "parse_cif_nd",
 ]
 
 READ_EXTENSIONS = (".gen", ".wmod", ".fsm", ".json", ".cif")
 WRITE_EXTENSIONS = (".gen", ".wmod", ".fsm", ".json", ".cif", ".dot")
 #: The formats that hold several components, each with a kind (PLANT, SPEC, ...).
 _MODULE_READERS = {".wmod": "read_wmod", ".cif": "read_cif"}
+#: Those of them that hold nondeterministic components (read as NondeterministicAutomaton).
+_MODULE_READERS_ND = {".cif": "read_cif_nd"}
 
 # Each format's module is imported when a file of that format is first read or
 # written, so that reading a .gen file does not load the XML or JSON readers.
@@ -110,7 +114,18 @@ _LAZY: dict[str, str] = {
     **dict.fromkeys(
         ("COMPONENT_KINDS", "parse_wmod", "read_wmod", "wmod_text", "write_wmod"), ".wmod"
     ),
-    **dict.fromkeys(("CIF_KINDS", "parse_cif", "read_cif", "cif_text", "write_cif"), ".cif"),
+    **dict.fromkeys(
+        (
+            "CIF_KINDS",
+            "parse_cif",
+            "parse_cif_nd",
+            "read_cif",
+            "read_cif_nd",
+            "cif_text",
+            "write_cif",
+        ),
+        ".cif",
+    ),
 }
 _READ = {".gen": "read_gen", ".fsm": "read_fsm", ".json": "read_json"}
 _READ_ND = {".gen": "read_gen_nd", ".fsm": "read_fsm_nd", ".json": "read_json_nd"}
@@ -201,21 +216,30 @@ def read_single(path: PathLike) -> Automaton:
 
 def read_nondeterministic(path: PathLike) -> NondeterministicAutomaton:
     """Read ``path`` as a :class:`NondeterministicAutomaton`: several (or no) initial
-    states and several targets per event are allowed (``.gen``, ``.fsm``, ``.json``;
-    a ``.wmod`` module gives its first component)."""
+    states and several targets per event are allowed (``.gen``, ``.fsm``, ``.json``,
+    ``.cif``). A module gives its first component, as :func:`read_model` does (a
+    ``.cif`` one nondeterministic or not; a ``.wmod`` one deterministic)."""
     ext = format_of(path)
     if ext in _READ_ND:
         automaton: NondeterministicAutomaton = _function(_READ_ND[ext])(path)
         return automaton
+    if ext in _MODULE_READERS_ND:
+        components: list[tuple[str, NondeterministicAutomaton]] = _function(
+            _MODULE_READERS_ND[ext]
+        )(path)
+        if not components:
+            raise FormatError("the module has no components", str(path))
+        return components[0][1]
     return as_nondeterministic(read_model(path))
 
 
 def write_model(automaton: Automaton | NondeterministicAutomaton, path: PathLike) -> None:
     """Write ``automaton`` in the format named by the extension of ``path``.
 
-    ``.wmod`` gets one PLANT component (use :func:`write_wmod` for several). Writes
-    are atomic: on error the target is left untouched. A nondeterministic automaton
-    is written to ``.gen``, ``.fsm`` (one initial state only) and ``.json``; the other
+    ``.wmod`` and ``.cif`` get one PLANT component (use :func:`write_wmod` or
+    :func:`~swarmdes.des.formats.cif.write_cif` for several). Writes are atomic: on
+    error the target is left untouched. A nondeterministic automaton is written to
+    ``.gen``, ``.fsm`` (one initial state only), ``.json`` and ``.cif``; the other
     formats refuse it with a :class:`FormatError` unless it is deterministic.
     """
     ext = format_of(path, writing=True)
@@ -223,10 +247,13 @@ def write_model(automaton: Automaton | NondeterministicAutomaton, path: PathLike
         if ext in (".gen", ".fsm", ".json"):
             _function(_WRITE[ext])(automaton, path)
             return
+        if ext == ".cif":
+            _function("write_cif")(path, [("PLANT", automaton)])
+            return
         if not automaton.is_deterministic:
             raise FormatError(
                 f"{ext} cannot hold a nondeterministic automaton "
-                f"({automaton.nondeterminism()}); write .gen, .fsm or .json",
+                f"({automaton.nondeterminism()}); write .gen, .fsm, .json or .cif",
                 str(path),
             )
         automaton = automaton.to_automaton()

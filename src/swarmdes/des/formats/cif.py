@@ -27,6 +27,27 @@ name that is not one is a :class:`FormatError` on writing. On reading, any other
 construct (variables, guards ``when``, updates ``do``, invariants, groups, imports)
 is refused with a :class:`FormatError` naming it and the line.
 
+CIF automata may be nondeterministic, and :func:`read_cif_nd` reads them as
+:class:`~swarmdes.des.NondeterministicAutomaton` s (writing takes either kind):
+
+* Several ``initial;`` locations: "Initialization predicates" in the CIF language
+  tutorial (eclipse.dev/escet/cif/language-tutorial/data/init-preds.html) calls
+  them the *potential* initial locations, one of which is chosen at the start.
+* Several edges of one location with the same event to different locations: the
+  tutorial's "Non-determinism" lesson (language-tutorial/basics/non-determinism.html,
+  "non-determinism for single event"); the ESCET event-based NFA to DFA conversion
+  (cif/tools/eventbased/nfa-to-dfa.html) takes such automata as input.
+* No ``initial;`` location at all: a location without ``initial`` "can never be the
+  initial location" (init-preds.html), and the ESCET type checker accepts such an
+  automaton with a semantic *warning* ("Automaton ... has no initial location.",
+  as in the expected outputs of ESCET's own tool tests), so it is a legal, empty
+  automaton: it reads as one with no initial state.
+
+:func:`read_cif` returns deterministic :class:`~swarmdes.des.Automaton` s, as the
+other formats' plain readers do, and refuses each of the three with a one-line
+:class:`FormatError` naming the line and pointing to :func:`read_cif_nd`. An edge
+listed twice (same location, event and target) is refused by both readers.
+
 Component kinds map to those of ``.wmod``: ``plant`` = PLANT, ``requirement`` = SPEC,
 ``supervisor`` = SUPERVISOR.
 """
@@ -36,13 +57,26 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TypeAlias
 
 from ..automaton import Automaton
 from ..errors import FormatError, ModelError
 from ..events import Event
+from ..nondeterministic import NondeterministicAutomaton, as_nondeterministic
 from ._io import PathLike, atomic_write_text, read_text, string_states
 
-__all__ = ["CIF_KINDS", "cif_text", "write_cif", "parse_cif", "read_cif"]
+__all__ = [
+    "CIF_KINDS",
+    "cif_text",
+    "write_cif",
+    "parse_cif",
+    "read_cif",
+    "parse_cif_nd",
+    "read_cif_nd",
+]
+
+#: What the writer takes: a deterministic or a nondeterministic automaton.
+Model: TypeAlias = Automaton | NondeterministicAutomaton
 
 #: swarmdes component kind -> CIF automaton kind.
 CIF_KINDS = {"PLANT": "plant", "SPEC": "requirement", "SUPERVISOR": "supervisor"}
@@ -99,8 +133,32 @@ def _name(text: str, what: str, where: str | None) -> str:
     return text
 
 
-def cif_text(components: Sequence[tuple[str, Automaton]], path: PathLike | None = None) -> str:
-    """The CIF text of ``components`` (``(kind, automaton)``, kind PLANT/SPEC/SUPERVISOR)."""
+def _locations(model: Model) -> NondeterministicAutomaton:
+    """``model`` with string states that are CIF identifiers: as they are when they
+    all are, else numbered ``q0, q1, ...`` in state order."""
+    if isinstance(model, Automaton):
+        nd = as_nondeterministic(string_states(model))
+    else:
+        nd = model if all(isinstance(s, str) for s in model.states) else model.relabel()
+    if all(_IDENT.fullmatch(str(q)) and q not in _KEYWORDS for q in nd.states):
+        return nd
+    num = {q: f"q{i}" for i, q in enumerate(nd.states)}
+    return NondeterministicAutomaton(
+        nd.name,
+        tuple(num.values()),
+        nd.events,
+        tuple((num[s], e, num[t]) for s, e, t in nd.transitions),
+        frozenset(num[s] for s in nd.initials),
+        frozenset(num[s] for s in nd.marked),
+    )
+
+
+def cif_text(components: Sequence[tuple[str, Model]], path: PathLike | None = None) -> str:
+    """The CIF text of ``components`` (``(kind, automaton)``, kind PLANT/SPEC/SUPERVISOR).
+
+    An automaton may be nondeterministic: each of its initial states is an
+    ``initial;`` location (none: no ``initial;`` at all), each target of a state and
+    event an edge of its own."""
     where = None if path is None else str(path)
     events: dict[str, Event] = {}
     for _kind, a in components:
@@ -115,33 +173,35 @@ def cif_text(components: Sequence[tuple[str, Automaton]], path: PathLike | None 
     for kind, automaton in components:
         if kind not in CIF_KINDS:
             raise FormatError(f"CIF has no {kind} automata (PLANT, SPEC, SUPERVISOR)", where)
-        a = string_states(automaton)
-        if not all(_IDENT.fullmatch(str(q)) and q not in _KEYWORDS for q in a.states):
-            numbers = {q: f"q{i}" for i, q in enumerate(a.states)}
-            a = a.relabel(numbers.__getitem__)
+        a = _locations(automaton)
         out += ["", f"{CIF_KINDS[kind]} automaton {_name(a.name, 'automaton', where)}:"]
         if a.events:
             out.append(f"  alphabet {', '.join(a.event_names)};")
         for s in a.states:
             out.append(f"  location {_name(str(s), 'location', where)}:")
-            if s == a.initial:
+            if s in a.initials:
                 out.append("    initial;")
             if s in a.marked:
                 out.append("    marked;")
-            for ev, t in a.enabled(s).items():
-                out.append(f"    edge {ev}" + (";" if t == s else f" goto {t};"))
+            for ev, targets in a.enabled(s).items():
+                out += [f"    edge {ev}" + (";" if t == s else f" goto {t};") for t in targets]
         out.append("end")
     return "\n".join(out) + "\n"
 
 
-def write_cif(path: PathLike, components: Sequence[tuple[str, Automaton]]) -> None:
-    """Write ``components`` as CIF text (atomically)."""
+def write_cif(path: PathLike, components: Sequence[tuple[str, Model]]) -> None:
+    """Write ``components`` as CIF text (atomically); automata may be nondeterministic."""
     atomic_write_text(path, cif_text(components, path))
 
 
 class _Reader:
-    def __init__(self, text: str, where: str | None) -> None:
+    """Tokens of CIF text and the automata they declare. With ``nondeterministic``
+    false, several initial locations, none, or two targets for one location and
+    event are refused, naming the line and :func:`read_cif_nd`."""
+
+    def __init__(self, text: str, where: str | None, nondeterministic: bool) -> None:
         self.where = where
+        self.nondeterministic = nondeterministic
         self.tokens: list[tuple[str, int]] = []
         line = 1
         for m in _TOKEN.finditer(text):
@@ -196,9 +256,9 @@ class _Reader:
             line,
         )
 
-    def read(self) -> list[tuple[str, Automaton]]:
+    def read(self) -> list[tuple[str, NondeterministicAutomaton]]:
         events: dict[str, Event] = {}
-        out: list[tuple[str, Automaton]] = []
+        out: list[tuple[str, NondeterministicAutomaton]] = []
         while self.peek()[0]:
             tok, line = self.next()
             if tok in ("controllable", "uncontrollable", "event"):
@@ -213,14 +273,13 @@ class _Reader:
                 raise self.unsupported(tok, line)
         return out
 
-    def automaton(self, events: dict[str, Event]) -> Automaton:
+    def automaton(self, events: dict[str, Event]) -> NondeterministicAutomaton:
         name = self.ident("an automaton name")
         self.expect(":")
-        alphabet: list[str] = []
+        alphabet: list[tuple[str, int]] = []
         states: list[str] = []
-        trans: list[tuple[str, str, str]] = []
         pending: list[tuple[str, str, str | None, int]] = []
-        initial: list[str] = []
+        initial: dict[str, int] = {}  # location -> line of its first 'initial;'
         marked: set[str] = set()
         current: str | None = None
         while True:
@@ -228,7 +287,7 @@ class _Reader:
             if tok == "end":
                 break
             if tok == "alphabet":
-                alphabet += self.names("an event name")
+                alphabet += [(ev, line) for ev in self.names("an event name")]
             elif tok == "location":
                 current = self.ident("a location name") if self.peek()[0] not in (":", ";") else "l"
                 if current in states:
@@ -240,7 +299,10 @@ class _Reader:
                 raise self.unsupported(tok, line)
             elif tok in ("initial", "marked"):
                 self.expect(";")
-                (initial.append(current) if tok == "initial" else marked.add(current))
+                if tok == "marked":
+                    marked.add(current)
+                else:  # 'initial;' twice in a location says it once
+                    initial.setdefault(current, line)
             elif tok == "edge":
                 labels = [self.ident("an event name")]
                 while self.peek()[0] == ",":
@@ -256,41 +318,105 @@ class _Reader:
                 pending += [(current, ev, target, line) for ev in labels]
             else:
                 raise self.unsupported(tok or "end of file", line)
-        used: list[str] = []
+        trans = self.edges(name, states, events, pending)
+        for ev, aline in alphabet:
+            if ev not in events:
+                raise FormatError(f"alphabet event {ev!r} is not declared", self.where, aline)
+        if not self.nondeterministic:
+            self.check_initial(name, states, initial, line)
+        names = list(dict.fromkeys([ev for ev, _ in alphabet] + [ev for _, ev, _ in trans]))
+        try:
+            return NondeterministicAutomaton(
+                name,
+                tuple(states),
+                tuple(events[e] for e in names),
+                tuple(trans),
+                frozenset(initial),
+                frozenset(marked),
+            )
+        except ModelError as err:  # defensive: the checks above should catch all
+            raise FormatError(str(err), self.where, None) from None
+
+    def edges(
+        self,
+        name: str,
+        states: list[str],
+        events: dict[str, Event],
+        pending: list[tuple[str, str, str | None, int]],
+    ) -> list[tuple[str, str, str]]:
+        """The transitions of the edges, once every location is known (an edge may go
+        to a location declared further down)."""
+        trans: list[tuple[str, str, str]] = []
+        first: dict[tuple[str, str], tuple[str, int]] = {}  # (src, ev) -> first edge
+        seen: dict[tuple[str, str, str], int] = {}
         for src, ev, target, line in pending:
             if ev not in events:
                 raise FormatError(f"edge event {ev!r} is not declared", self.where, line)
             dst = src if target is None else target
             if dst not in states:
                 raise FormatError(f"edge goes to unknown location {dst!r}", self.where, line)
+            if (src, ev, dst) in seen:
+                raise FormatError(
+                    f"edge ({src}, {ev}, {dst}) is listed twice (first at line "
+                    f"{seen[(src, ev, dst)]})",
+                    self.where,
+                    line,
+                )
+            known = first.setdefault((src, ev), (dst, line))
+            if known[0] != dst and not self.nondeterministic:
+                raise FormatError(
+                    f"nondeterministic: location {src!r} of automaton {name} has two edges "
+                    f"on {ev!r} (to {known[0]!r} at line {known[1]} and to {dst!r}); read it "
+                    "with read_cif_nd (a NondeterministicAutomaton)",
+                    self.where,
+                    line,
+                )
+            seen[(src, ev, dst)] = line
             trans.append((src, ev, dst))
-            used.append(ev)
-        for ev in alphabet:
-            if ev not in events:
-                raise FormatError(f"alphabet event {ev!r} is not declared", self.where, None)
-        names = list(dict.fromkeys(alphabet + used))
+        return trans
+
+    def check_initial(
+        self, name: str, states: list[str], initial: dict[str, int], end_line: int
+    ) -> None:
         if len(initial) > 1:
+            listed = ", ".join(initial)
             raise FormatError(
-                f"automaton {name}: {len(initial)} initial locations", self.where, None
+                f"automaton {name}: {len(initial)} initial locations ({listed}); a swarmdes "
+                "Automaton is deterministic with exactly one initial state (read_cif_nd "
+                "reads it as a NondeterministicAutomaton)",
+                self.where,
+                list(initial.values())[1],
             )
-        try:
-            return Automaton(
-                name,
-                tuple(states),
-                tuple(events[e] for e in names),
-                tuple(trans),
-                initial[0] if initial else None,
-                frozenset(marked),
+        if states and not initial:
+            raise FormatError(
+                f"automaton {name}: no initial location (read_cif_nd reads it as a "
+                "NondeterministicAutomaton with no initial state)",
+                self.where,
+                end_line,
             )
-        except ModelError as err:
-            raise FormatError(str(err), self.where, None) from None
 
 
 def parse_cif(text: str, path: PathLike | None = None) -> list[tuple[str, Automaton]]:
-    """The automata of CIF ``text`` as ``(kind, automaton)``."""
-    return _Reader(text, None if path is None else str(path)).read()
+    """The automata of CIF ``text`` as ``(kind, automaton)``; a nondeterministic one
+    is a :class:`FormatError` naming the line (:func:`parse_cif_nd` reads it)."""
+    reader = _Reader(text, None if path is None else str(path), nondeterministic=False)
+    return [(kind, nd.to_automaton("read_cif")) for kind, nd in reader.read()]
+
+
+def parse_cif_nd(
+    text: str, path: PathLike | None = None
+) -> list[tuple[str, NondeterministicAutomaton]]:
+    """The automata of CIF ``text`` as ``(kind, automaton)``, nondeterministic ones
+    included: several or no ``initial;`` locations, several edges of a location with
+    one event to different locations."""
+    return _Reader(text, None if path is None else str(path), nondeterministic=True).read()
 
 
 def read_cif(path: PathLike) -> list[tuple[str, Automaton]]:
-    """Read the automata of a ``.cif`` file."""
+    """Read the automata of a ``.cif`` file (each deterministic)."""
     return parse_cif(read_text(path), Path(path))
+
+
+def read_cif_nd(path: PathLike) -> list[tuple[str, NondeterministicAutomaton]]:
+    """Read the automata of a ``.cif`` file as :class:`NondeterministicAutomaton` s."""
+    return parse_cif_nd(read_text(path), Path(path))
