@@ -14,9 +14,11 @@ from swarmdes.cli import main
 from swarmdes.des import Automaton, Event
 from swarmdes.des.formats import read_components, read_model, write_model, write_wmod
 
+#: Malformed: a transition listed twice (a nondeterministic file is not bad input:
+#: tests/des/test_cli_nondeterministic.py).
 BAD_GEN = (
     '<Generator name="B">\n<Alphabet> a </Alphabet>\n<States> p q </States>\n'
-    "<TransRel>\np a q\np a p\n</TransRel>\n<InitStates> p </InitStates>\n</Generator>\n"
+    "<TransRel>\np a q\np a q\n</TransRel>\n<InitStates> p </InitStates>\n</Generator>\n"
 )
 
 
@@ -71,10 +73,12 @@ def test_info_text_and_json(des_benchmarks: Path, capsys: pytest.CaptureFixture[
         "transitions": 4,
         "marked": 1,
         "initial": "l0",
+        "initials": ["l0"],
         "events": 4,
         "controllable": ["e11", "e13"],
         "uncontrollable": ["e10", "e12"],
         "unobservable": [],
+        "nondeterministic": None,
     }
 
 
@@ -261,7 +265,7 @@ def test_malformed_input_one_line_error_and_no_output(
     argv = [a.format(bad=bad, good=tmp_path / "good.gen", out=tmp_path / "out") for a in command]
     code, _out, err = run(argv, capsys)
     assert code == 2
-    assert_one_line_error(err, f"{bad}:6: nondeterministic: state 'p' has two transitions")
+    assert_one_line_error(err, f"{bad}:6: transition (p, a, q) is listed twice")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.gen", "good.gen"]
 
 

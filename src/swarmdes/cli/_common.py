@@ -1,5 +1,6 @@
 """What every command family of the command line shares: argument types, the checks of
-output paths and mission arguments, the JSON printer and the one-line error text.
+output paths and mission arguments, the model loader, the JSON printer and the
+one-line error text.
 
 Nothing here imports library code at module level beyond the foundation's errors, so
 building the parser stays cheap (no NumPy).
@@ -18,7 +19,12 @@ from ..foundation.errors import ModelError, UsageError
 from ._lazy import LazyOptions
 
 if TYPE_CHECKING:
+    from ..des.automaton import Automaton
+    from ..des.nondeterministic import NondeterministicAutomaton
     from ..mission.grid import MapSpec
+
+    #: A model read from a file: deterministic where it is, else nondeterministic.
+    Model: TypeAlias = Automaton | NondeterministicAutomaton
 
 __all__ = [
     "CONTROLLERS",
@@ -29,7 +35,11 @@ __all__ = [
     "PATH_DESTS",
     "check_output",
     "estimate_arg",
+    "load_deterministic",
     "load_map_arg",
+    "load_models",
+    "load_single",
+    "needs_determinism",
     "native_stdout_to_stderr",
     "one_line",
     "path_arg",
@@ -182,6 +192,68 @@ def per_estimate(path: str, est: tuple[int, ...], count: int) -> str:
 
     p = Path(path)
     return str(p.with_name(f"{p.stem}-{'-'.join(map(str, est))}{p.suffix}"))
+
+
+# --- model files --------------------------------------------------------------------
+
+
+def load_models(path: str, component: str | None = None) -> list[tuple[str | None, Model]]:
+    """The command line's one reading of a model file: ``[(kind, model)]``, each model
+    an ``Automaton`` when it is deterministic and a ``NondeterministicAutomaton`` when
+    it is not (:func:`swarmdes.des.formats.read_components_any`); with ``component``
+    only the one of that name."""
+    from ..des.formats import read_components_any
+
+    comps = read_components_any(path)
+    if not comps:
+        raise UsageError(f"{path}: the module has no components")
+    if component is None:
+        return comps
+    chosen = [(k, a) for k, a in comps if a.name == component]
+    if not chosen:
+        names = ", ".join(repr(a.name) for _, a in comps)
+        raise UsageError(f"{path}: no component {component!r} (the file holds {names})")
+    return chosen
+
+
+def needs_determinism(path: str, model: Model, operation: str) -> Automaton:
+    """``model`` (read from ``path``) as an ``Automaton`` for ``operation``, or the
+    one-line refusal naming the operation, the file, why it is not deterministic (the
+    first initial states or state and event where it fails) and the command that
+    determinizes it."""
+    import shlex
+
+    from ..des.automaton import Automaton
+
+    if isinstance(model, Automaton):
+        return model
+    why = model.nondeterminism()
+    if why is None:
+        return model.to_automaton(operation)
+    suffix = os.path.splitext(path)[1].lower()
+    out = f"OUT{suffix if suffix in ('.gen', '.fsm', '.json', '.cif') else '.gen'}"
+    raise UsageError(
+        f"{operation}: {path}: automaton {model.name} is nondeterministic ({why}) and "
+        f"{operation} needs a deterministic one; determinize it first: "
+        f"swarmdes convert --determinize {shlex.quote(path)} {out}"
+    )
+
+
+def load_deterministic(
+    path: str, operation: str, component: str | None = None
+) -> list[tuple[str | None, Automaton]]:
+    """:func:`load_models` for an ``operation`` that needs determinism (synthesis,
+    code generation, the closed loop): each nondeterministic model is refused by
+    :func:`needs_determinism`."""
+    return [(k, needs_determinism(path, m, operation)) for k, m in load_models(path, component)]
+
+
+def load_single(path: str, operation: str) -> Automaton:
+    """The one deterministic automaton of ``path`` for ``operation`` (several
+    components are an error naming them, as :func:`swarmdes.des.formats.read_single`)."""
+    from ..des.formats import read_single_any
+
+    return needs_determinism(path, read_single_any(path), operation)
 
 
 # --- mission arguments: --map, --estimate, --estimates-file -------------------------

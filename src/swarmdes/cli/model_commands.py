@@ -1,6 +1,13 @@
 """Commands on DES model files: ``info``, ``compose``, ``convert``, ``draw``, ``supcon``,
 ``codegen`` and ``export-mission`` (the library side: :mod:`swarmdes.des.formats`,
 :mod:`swarmdes.des.synthesis`, :mod:`swarmdes.des.codegen`, :mod:`swarmdes.mission.export`).
+
+Files are read by :func:`._common.load_models`: a nondeterministic automaton (several
+initial states, several targets on one event) is read as a
+:class:`~swarmdes.des.NondeterministicAutomaton`. ``info``, ``compose`` (by
+:func:`~swarmdes.des.nd_product`), ``convert`` (``--determinize``: the subset
+construction) and ``draw`` take one; ``supcon`` and ``codegen`` (and ``stack``, in
+:mod:`.recovery_commands`) refuse it in one line (:func:`._common.needs_determinism`).
 """
 
 from __future__ import annotations
@@ -10,7 +17,16 @@ import json
 from typing import TYPE_CHECKING, Any
 
 from ..foundation.errors import UsageError
-from ._common import Subparsers, check_output, estimate_arg, load_map_arg, print_json
+from ._common import (
+    Subparsers,
+    check_output,
+    estimate_arg,
+    load_deterministic,
+    load_map_arg,
+    load_models,
+    needs_determinism,
+    print_json,
+)
 from ._lazy import LazyOptions, lazy_text
 
 LAYOUTS = LazyOptions("swarmdes.des.codegen", "LAYOUTS")
@@ -21,27 +37,12 @@ PAPER_SUPERVISORS = LazyOptions("swarmdes.mission.export", "PAPER_SUPERVISORS")
 
 if TYPE_CHECKING:
     from ..des.automaton import Automaton
+    from ._common import Model
 
 __all__ = ["register"]
 
 
-def _components(path: str, component: str | None = None) -> list[tuple[str | None, Automaton]]:
-    """``[(kind, automaton)]`` of a model file, or only the one named ``component``."""
-    from ..des.formats import read_components
-
-    comps = read_components(path)
-    if not comps:
-        raise UsageError(f"{path}: the module has no components")
-    if component is None:
-        return comps
-    chosen = [(k, a) for k, a in comps if a.name == component]
-    if not chosen:
-        names = ", ".join(repr(a.name) for _, a in comps)
-        raise UsageError(f"{path}: no component {component!r} (the file holds {names})")
-    return chosen
-
-
-def _note_properties(given: list[tuple[str | None, Automaton]], command: str) -> None:
+def _note_properties(given: list[tuple[str | None, Model]], command: str) -> None:
     """One stderr line naming the PROPERTY components ``command`` leaves out: in Waters
     they are properties to verify, not part of the system (docs/formats.md)."""
     import sys
@@ -58,15 +59,29 @@ def _note_properties(given: list[tuple[str | None, Automaton]], command: str) ->
 # --- info -------------------------------------------------------------------------
 
 
+#: How many initial states of a nondeterministic automaton ``info`` names (JSON: all).
+_LISTED_INITIALS = 5
+
+
 def _info_text(row: dict[str, Any]) -> str:
     """One ``swarmdes info`` block: a row of :func:`swarmdes.des.formats.model_summary`
-    with the file and component kind it came from."""
+    with the file and component kind it came from; a nondeterministic automaton's
+    block counts its initial states and ends with why it is not deterministic."""
+
+    def shown(state: Any) -> str:
+        return state if isinstance(state, str) else json.dumps(state, allow_nan=False)
+
     kind = f" [{row['kind']}]" if row["kind"] else ""
-    initial = row["initial"]
-    initial = initial if isinstance(initial, str) else json.dumps(initial, allow_nan=False)
+    if row["nondeterministic"] is None:
+        initial = f"initial {shown(row['initial'])}"
+    else:
+        initials = row["initials"]
+        listed = ", ".join(shown(s) for s in initials[:_LISTED_INITIALS])
+        more = ", ..." if len(initials) > _LISTED_INITIALS else ""
+        initial = f"{len(initials)} initial: {listed}{more}" if initials else "no initial state"
     lines = [
         f"{row['file']}{kind}: {row['name']}",
-        f"  states:          {row['states']} ({row['marked']} marked, initial {initial})",
+        f"  states:          {row['states']} ({row['marked']} marked, {initial})",
         f"  transitions:     {row['transitions']}",
         f"  events:          {row['events']}",
     ]
@@ -74,6 +89,8 @@ def _info_text(row: dict[str, Any]) -> str:
         names = row[cls]
         listing = f"  {' '.join(names)}" if names else ""
         lines.append(f"  {cls + ':':<16} {len(names)}{listing}")
+    if row["nondeterministic"] is not None:
+        lines.append(f"  nondeterministic: {row['nondeterministic']}")
     return "\n".join(lines)
 
 
@@ -82,7 +99,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
     rows = []
     for path in args.files:
-        for kind, automaton in _components(path):
+        for kind, automaton in load_models(path):
             rows.append({"file": path, "kind": kind, **model_summary(automaton)})
     if args.json:
         print_json(rows)
@@ -94,7 +111,12 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _register_info(sub: Subparsers) -> None:
     p = sub.add_parser("info", help="sizes and event classes of the automata in model files")
-    p.add_argument("files", nargs="+", metavar="FILE", help=".gen, .wmod, .fsm or .json")
+    p.add_argument(
+        "files",
+        nargs="+",
+        metavar="FILE",
+        help=".gen, .wmod, .fsm, .json or .cif (nondeterministic automata too)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON array")
     p.set_defaults(func=_cmd_info)
 
@@ -102,21 +124,47 @@ def _register_info(sub: Subparsers) -> None:
 # --- compose, convert, draw ---------------------------------------------------------
 
 
+def _nd_note(model: Model) -> str:
+    """``", nondeterministic: WHY"`` for a nondeterministic model, else ``""``."""
+    from ..des.nondeterministic import NondeterministicAutomaton
+
+    if isinstance(model, NondeterministicAutomaton):
+        why = model.nondeterminism()
+        if why is not None:
+            return f", nondeterministic: {why}"
+    return ""
+
+
 def _cmd_compose(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from ..des.automaton import Automaton
     from ..des.compose import product
     from ..des.formats import write_model
+    from ..des.nondeterministic import as_nondeterministic, nd_product
 
     check_output(args.output, model=True)  # reject a bad output name before the work
-    given = [item for path in args.files for item in _components(path)]
-    automata = [a for k, a in given if k != "PROPERTY"]
+    given = [item for path in args.files for item in load_models(path)]
+    models = [a for k, a in given if k != "PROPERTY"]
     _note_properties(given, "compose")
-    if not automata:
+    if not models:
         raise UsageError("compose: the files hold no plant or specification component")
-    result = product(*automata, name=args.name).relabel()
+    result: Model
+    deterministic = [a for a in models if isinstance(a, Automaton)]
+    if len(deterministic) == len(models):
+        result = product(*deterministic, name=args.name).relabel()
+    else:
+        # the product of nondeterministic automata is defined without determinizing
+        # (Cassandras & Lafortune 2008, Sec. 2.3.2); it is written as one
+        nd = as_nondeterministic(models[0])
+        for other in models[1:]:
+            nd = nd_product(nd, other)
+        name = args.name or "||".join(a.name for a in models)
+        result = dataclasses.replace(nd, name=name).relabel()
     write_model(result, args.output)
     print(
         f"{args.output}: {result.name}: {result.num_states} states, "
-        f"{result.num_transitions} transitions, {len(result.marked)} marked"
+        f"{result.num_transitions} transitions, {len(result.marked)} marked{_nd_note(result)}"
     )
     return 0
 
@@ -135,20 +183,43 @@ def _register_compose(sub: Subparsers) -> None:
         "--output",
         required=True,
         metavar="OUT",
-        help="output model file (.gen, .wmod, .fsm, .json, .dot)",
+        help="output model file (.gen, .wmod, .fsm, .json, .cif, .dot); with a "
+        "nondeterministic factor the product is nondeterministic (not .wmod)",
     )
     p.add_argument("--name", help="name of the product (default A||B||...)")
     p.set_defaults(func=_cmd_compose)
 
 
+def _determinized(model: Model) -> Automaton:
+    """``model`` itself if deterministic, else its subset construction with the same
+    name and string states (``{q1,q2}``)."""
+    from ..des.automaton import Automaton
+    from ..des.nondeterministic import determinize
+
+    if isinstance(model, Automaton):
+        return model
+    return determinize(model, name=model.name).relabel()
+
+
 def _cmd_convert(args: argparse.Namespace) -> int:
+    from ..des.automaton import Automaton
     from ..des.formats import format_of, write_model, write_wmod
 
     check_output(args.output, model=True)
     out_fmt = format_of(args.output, writing=True)
-    comps = _components(args.input, args.component)
+    comps: list[tuple[str | None, Model]] = list(load_models(args.input, args.component))
+    if args.determinize:
+        comps = [(k, _determinized(a)) for k, a in comps]
     if out_fmt == ".wmod":
-        write_wmod(args.output, [(k or "PLANT", a) for k, a in comps])
+        det = [(k or "PLANT", a) for k, a in comps if isinstance(a, Automaton)]
+        for _, a in comps:
+            if not isinstance(a, Automaton):
+                raise UsageError(
+                    f"{args.output}: .wmod cannot hold a nondeterministic automaton "
+                    f"({a.name}: {a.nondeterminism()}); write .gen, .fsm, .json or .cif, "
+                    "or add --determinize"
+                )
+        write_wmod(args.output, det)
     elif len(comps) != 1:
         names = ", ".join(a.name for _, a in comps)
         raise UsageError(
@@ -161,7 +232,8 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     print(
         f"{args.output}: "
         + ", ".join(
-            f"{a.name} ({a.num_states} states, {a.num_transitions} transitions)" for _, a in comps
+            f"{a.name} ({a.num_states} states, {a.num_transitions} transitions{_nd_note(a)})"
+            for _, a in comps
         )
     )
     return 0
@@ -169,9 +241,22 @@ def _cmd_convert(args: argparse.Namespace) -> int:
 
 def _register_convert(sub: Subparsers) -> None:
     p = sub.add_parser("convert", help="convert a model file (formats by extension)")
-    p.add_argument("input", metavar="IN", help=".gen, .wmod, .fsm or .json")
-    p.add_argument("output", metavar="OUT", help=".gen, .wmod, .fsm, .json or .dot")
-    p.add_argument("--component", metavar="NAME", help="the component of a .wmod to take")
+    p.add_argument("input", metavar="IN", help=".gen, .wmod, .fsm, .json or .cif")
+    p.add_argument(
+        "output",
+        metavar="OUT",
+        help=".gen, .wmod, .fsm, .json, .cif or .dot (a nondeterministic automaton "
+        "stays one: .gen, .json, .cif, .dot; .fsm with one initial state; not .wmod)",
+    )
+    p.add_argument(
+        "--component", metavar="NAME", help="the component of a .wmod or .cif module to take"
+    )
+    p.add_argument(
+        "--determinize",
+        action="store_true",
+        help="write each nondeterministic automaton as its subset construction (the "
+        "same languages; states named {q1,q2,...}); deterministic ones are kept",
+    )
     p.set_defaults(func=_cmd_convert)
 
 
@@ -179,7 +264,7 @@ def _cmd_draw(args: argparse.Namespace) -> int:
     from ..des.formats.draw import DrawError, MissingExtraError, draw
 
     check_output(args.output)
-    comps = _components(args.file, args.component)
+    comps = load_models(args.file, args.component)
     if len(comps) != 1:
         names = ", ".join(a.name for _, a in comps)
         raise UsageError(
@@ -195,7 +280,11 @@ def _cmd_draw(args: argparse.Namespace) -> int:
 
 def _register_draw(sub: Subparsers) -> None:
     p = sub.add_parser("draw", help="draw an automaton as SVG or PNG")
-    p.add_argument("file", metavar="FILE", help=".gen, .wmod, .fsm or .json")
+    p.add_argument(
+        "file",
+        metavar="FILE",
+        help=".gen, .wmod, .fsm, .json or .cif (nondeterministic: one arrow per initial state)",
+    )
     p.add_argument(
         "-o",
         "--output",
@@ -209,7 +298,9 @@ def _register_draw(sub: Subparsers) -> None:
         default="auto",
         help="Graphviz dot, the built-in layout, or dot if installed (default)",
     )
-    p.add_argument("--component", metavar="NAME", help="the component of a .wmod to draw")
+    p.add_argument(
+        "--component", metavar="NAME", help="the component of a .wmod or .cif module to draw"
+    )
     p.set_defaults(func=_cmd_draw)
 
 
@@ -217,21 +308,21 @@ def _register_draw(sub: Subparsers) -> None:
 
 
 def _cmd_supcon(args: argparse.Namespace) -> int:
-    from ..des.formats import read_components, write_model
+    from ..des.formats import write_model
     from ..des.synthesis import SynthesisProblem, synthesize
 
-    def load(paths: list[str]) -> list[tuple[str | None, Automaton]]:
-        return [item for path in paths for item in read_components(path)]
+    def load(paths: list[str]) -> list[tuple[str, str | None, Model]]:
+        return [(path, kind, a) for path in paths for kind, a in load_models(path)]
 
     check_output(args.output, model=True)
     # A module's own kinds decide (Waters/CIF): PLANT is plant, SPEC and SUPERVISOR
     # restrict it as specifications, PROPERTY is for verification and takes no part.
     given = load(args.plant)
-    plants = [a for kind, a in given if kind in (None, "PLANT")]
-    specs = [a for kind, a in given if kind in ("SPEC", "SUPERVISOR")]
     spec_given = load(args.spec or [])
-    specs += [a for kind, a in spec_given if kind != "PROPERTY"]
-    _note_properties(given + spec_given, "supcon")
+    _note_properties([(kind, a) for _, kind, a in given + spec_given], "supcon")
+    plants = [needs_determinism(p, a, "supcon") for p, k, a in given if k in (None, "PLANT")]
+    specs = [needs_determinism(p, a, "supcon") for p, k, a in given if k in ("SPEC", "SUPERVISOR")]
+    specs += [needs_determinism(p, a, "supcon") for p, k, a in spec_given if k != "PROPERTY"]
     if not plants:
         raise UsageError("--plant: the files hold no automaton")
     name = args.name or "supervisor"
@@ -340,18 +431,27 @@ def _cmd_codegen(args: argparse.Namespace) -> int:
         return _codegen_solver(args)
     if args.supervisor is None:
         raise UsageError("codegen: give a SUPERVISOR (or --solver for the on-board RBTS solver)")
+    from ..des.errors import FormatError
     from ..mission.export import codegen_supervisor
 
-    report = codegen_supervisor(
-        args.supervisor,
-        args.output,
-        prefix=args.name,
-        layout=args.layout,
-        spec=load_map_arg(args.map),
-        rename_states=args.rename_states,
-        plant=args.plant,
-        driver=not args.no_driver,
-    )
+    try:
+        report = codegen_supervisor(
+            args.supervisor,
+            args.output,
+            prefix=args.name,
+            layout=args.layout,
+            spec=load_map_arg(args.map),
+            rename_states=args.rename_states,
+            plant=args.plant,
+            driver=not args.no_driver,
+        )
+    except FormatError:
+        # The deterministic reader refuses a nondeterministic file naming the _nd
+        # reader; say instead that code generation needs determinism and how to get it.
+        for ref in (args.supervisor, args.plant):
+            if ref is not None and not ref.startswith("paper:"):
+                load_deterministic(ref, "codegen")
+        raise
     if args.json:
         print_json(report.to_dict())
         return 0

@@ -17,6 +17,7 @@ from ._common import (
     check_output,
     estimate_arg,
     load_map_arg,
+    load_single,
     per_estimate,
     print_json,
     read_estimates,
@@ -224,17 +225,17 @@ def _register_recover(sub: Subparsers) -> None:
 
 
 def _cmd_stack(args: argparse.Namespace) -> int:
-    from ..des.formats import READ_EXTENSIONS, read_single
+    from ..des.formats import READ_EXTENSIONS
     from ..mission.stack import closed_loop
 
     spec = load_map_arg(args.map)
     zones = estimate_arg(args.estimate, spec)
-    nominal = read_single(args.nominal) if args.nominal else None
+    nominal = load_single(args.nominal, "stack") if args.nominal else None
     secondary: str | Automaton
     if args.regroup in REGROUP_STRATEGIES:
         secondary = args.regroup
     elif os.path.splitext(args.regroup)[1].lower() in READ_EXTENSIONS:
-        secondary = read_single(args.regroup)
+        secondary = load_single(args.regroup, "stack")
     else:
         strategies = ", ".join(repr(s) for s in REGROUP_STRATEGIES)
         raise UsageError(

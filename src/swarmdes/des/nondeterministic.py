@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from .automaton import Automaton, State, Transition
+from .automaton import Automaton, State, Transition, _flat_name
 from .errors import ModelError
 from .events import Event, merge_alphabets
 from .exploration import explore
@@ -137,20 +137,28 @@ class NondeterministicAutomaton:
         return self._succ[state]
 
     def nondeterminism(self) -> str | None:
-        """Why this is not deterministic (the first reason), or ``None`` if it is."""
+        """Why this is not deterministic, or ``None`` if it is: the initial states
+        (several, or none while there are states) and the first state, in state
+        order, with several targets on one event, whichever of the two fail,
+        joined by ``"; "``."""
+        reasons = []
         if len(self.initials) > 1:
             names = ", ".join(sorted(_text(s) for s in self.initials))
-            return f"{len(self.initials)} initial states ({names})"
-        if not self.initials and self.states:
-            return "no initial state"
+            reasons.append(f"{len(self.initials)} initial states ({names})")
+        elif not self.initials and self.states:
+            reasons.append("no initial state")
+        reasons += self._first_branching()
+        return "; ".join(reasons) if reasons else None
+
+    def _first_branching(self) -> list[str]:
         for s in self.states:
             for ev, targets in self._succ[s].items():
                 if len(targets) > 1:
-                    return (
+                    return [
                         f"state {_text(s)} has {len(targets)} transitions on {ev!r} "
                         f"(to {', '.join(_text(t) for t in targets)})"
-                    )
-        return None
+                    ]
+        return []
 
     @property
     def is_deterministic(self) -> bool:
@@ -170,9 +178,11 @@ class NondeterministicAutomaton:
         return out
 
     def relabel(self) -> NondeterministicAutomaton:
-        """States renamed to strings (``str``), or numbered ``"0".."n-1"`` if two
-        would collide (as :meth:`Automaton.relabel`)."""
-        names = {s: s if isinstance(s, str) else str(s) for s in self.states}
+        """States renamed to strings as :meth:`Automaton.relabel` names them: a pair
+        ``(a, b)`` becomes ``"a.b"`` (the nested pairs of repeated :func:`nd_product`
+        flattened), a frozenset ``{a, b}`` becomes ``"{a,b}"``; numbered ``"0".."n-1"``
+        if two would collide."""
+        names = {s: _flat_name(s) for s in self.states}
         if len(set(names.values())) != len(names):
             names = {s: str(i) for i, s in enumerate(self.states)}
         return NondeterministicAutomaton(
@@ -221,7 +231,7 @@ def require_deterministic(
     if why is not None:
         raise ModelError(
             f"{operation} needs a deterministic automaton; {model.name} is nondeterministic: "
-            f"{why} (determinize it first: 'swarmdes convert --determinize' or "
+            f"{why} (determinize it first: 'swarmdes convert --determinize IN OUT' or "
             "swarmdes.des.determinize)"
         )
     (initial,) = model.initials or (None,)

@@ -12,12 +12,12 @@ lazily because PNG output needs matplotlib (the ``report`` extra).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ...foundation.lazy import lazy_namespace
-from ..automaton import Automaton
+from ..automaton import Automaton, State
 from ..errors import FormatError
 from ..nondeterministic import NondeterministicAutomaton, as_nondeterministic
 from ._io import PathLike
@@ -49,6 +49,8 @@ __all__ = [
     "read_single",
     "write_model",
     "read_components",
+    "read_components_any",
+    "read_single_any",
     "read_nondeterministic",
     "model_summary",
     "read_gen",
@@ -134,6 +136,8 @@ _WRITE = {".gen": "write_gen", ".fsm": "write_fsm", ".json": "write_json", ".dot
 
 __getattr__, __dir__ = lazy_namespace(__name__, _LAZY, __all__)
 
+_M = TypeVar("_M", bound=Automaton | NondeterministicAutomaton)
+
 
 def _function(name: str) -> Callable[..., Any]:
     function: Callable[..., Any] = __getattr__(name)
@@ -171,6 +175,30 @@ def read_components(path: PathLike) -> list[tuple[str | None, Automaton]]:
     return [(None, _function(_READ[ext])(path))]
 
 
+def read_components_any(
+    path: PathLike,
+) -> list[tuple[str | None, Automaton | NondeterministicAutomaton]]:
+    """All automata in ``path`` as ``(kind, model)``, each an :class:`Automaton` when
+    it is deterministic and a :class:`NondeterministicAutomaton` when it is not.
+
+    One reading: the nondeterministic reader of the format (``.gen``, ``.fsm``,
+    ``.json``, ``.cif``), whose result is converted where it is deterministic, so a
+    deterministic file gives what :func:`read_components` gives (the deterministic
+    readers refuse exactly the files the conversion does not take: several or no
+    initial states, several targets on one event). A format without such a reader
+    (``.wmod``) is read by :func:`read_components`.
+    """
+    ext = format_of(path)
+    models: list[tuple[str | None, NondeterministicAutomaton]]
+    if ext in _READ_ND:
+        models = [(None, _function(_READ_ND[ext])(path))]
+    elif ext in _MODULE_READERS_ND:
+        models = list(_function(_MODULE_READERS_ND[ext])(path))
+    else:
+        return list(read_components(path))
+    return [(k, m.to_automaton() if m.is_deterministic else m) for k, m in models]
+
+
 def read_model(path: PathLike, component: str | None = None) -> Automaton:
     """Read one automaton, choosing the format by extension.
 
@@ -201,7 +229,16 @@ def read_single(path: PathLike) -> Automaton:
     """The one automaton of ``path``, where one is expected (a nominal supervisor, a
     plant to check against): a ``.wmod`` holding several components is a
     :class:`FormatError` naming them, where :func:`read_model` would take the first."""
-    comps = read_components(path)
+    return _only(read_components(path), path)
+
+
+def read_single_any(path: PathLike) -> Automaton | NondeterministicAutomaton:
+    """:func:`read_single` through :func:`read_components_any`: the one model of
+    ``path``, a :class:`NondeterministicAutomaton` if it is not deterministic."""
+    return _only(read_components_any(path), path)
+
+
+def _only(comps: Sequence[tuple[str | None, _M]], path: PathLike) -> _M:
     if len(comps) == 1:
         return comps[0][1]
     if not comps:
@@ -239,12 +276,13 @@ def write_model(automaton: Automaton | NondeterministicAutomaton, path: PathLike
     ``.wmod`` and ``.cif`` get one PLANT component (use :func:`write_wmod` or
     :func:`~swarmdes.des.formats.cif.write_cif` for several). Writes are atomic: on
     error the target is left untouched. A nondeterministic automaton is written to
-    ``.gen``, ``.fsm`` (one initial state only), ``.json`` and ``.cif``; the other
-    formats refuse it with a :class:`FormatError` unless it is deterministic.
+    ``.gen``, ``.fsm`` (one initial state only), ``.json``, ``.cif`` and ``.dot``
+    (one arrow per initial state); ``.wmod`` refuses it with a :class:`FormatError`
+    naming the format unless it is deterministic.
     """
     ext = format_of(path, writing=True)
     if isinstance(automaton, NondeterministicAutomaton):
-        if ext in (".gen", ".fsm", ".json"):
+        if ext in (".gen", ".fsm", ".json", ".dot"):
             _function(_WRITE[ext])(automaton, path)
             return
         if ext == ".cif":
@@ -265,22 +303,38 @@ def write_model(automaton: Automaton | NondeterministicAutomaton, path: PathLike
         _function(_WRITE[ext])(automaton, path)
 
 
-def model_summary(automaton: Automaton) -> dict[str, Any]:
-    """Sizes and event classes of ``automaton`` (what ``swarmdes info`` shows)."""
+def model_summary(automaton: Automaton | NondeterministicAutomaton) -> dict[str, Any]:
+    """Sizes and event classes of ``automaton`` (what ``swarmdes info`` shows).
+
+    ``initial`` is the initial state of a deterministic automaton (``None`` for a
+    nondeterministic one), ``initials`` the list of initial states (in state order),
+    ``nondeterministic`` why the model is not deterministic (the first reason, as
+    :meth:`NondeterministicAutomaton.nondeterminism`) or ``None``. States that are
+    not strings are given as JSON values (tuples as arrays)."""
     from .jsonfmt import encode_state
 
+    def shown(state: State) -> Any:
+        return state if isinstance(state, str) else encode_state(state)
+
     kinds = automaton.events_by_kind()
-    initial = automaton.initial
+    why: str | None = None
+    if isinstance(automaton, NondeterministicAutomaton):
+        why = automaton.nondeterminism()
+        initials = [s for s in automaton.states if s in automaton.initials]
+        initial = None if why is not None else next(iter(initials), None)
+    else:
+        initial = automaton.initial
+        initials = [] if initial is None else [initial]
     return {
         "name": automaton.name,
         "states": automaton.num_states,
         "transitions": automaton.num_transitions,
         "marked": len(automaton.marked),
-        "initial": None
-        if initial is None
-        else (initial if isinstance(initial, str) else encode_state(initial)),
+        "initial": None if initial is None else shown(initial),
+        "initials": [shown(s) for s in initials],
         "events": len(automaton.events),
         "controllable": kinds["controllable"],
         "uncontrollable": kinds["uncontrollable"],
         "unobservable": kinds["unobservable"],
+        "nondeterministic": why,
     }

@@ -5,8 +5,8 @@ The layout's geometry is computed once and rendered either to SVG text (stdlib o
 or to PNG with matplotlib (the ``report`` extra; imported only then).
 
 Conventions, shared with the DOT export: marked states are double circles, the
-initial state has an incoming arrow from nowhere, uncontrollable events are dashed,
-unobservable events are grey.
+initial state (each one, in a nondeterministic automaton) has an incoming arrow from
+nowhere, uncontrollable events are dashed, unobservable events are grey.
 """
 
 from __future__ import annotations
@@ -17,10 +17,9 @@ import subprocess
 from pathlib import Path
 
 from ...foundation.errors import MissingExtraError, SwarmdesError
-from ..automaton import Automaton
 from ..errors import FormatError
 from ._io import PathLike, atomic_write, atomic_write_text
-from .dot import GREY, dot_text
+from .dot import GREY, Drawable, dot_text
 from .graph_layout import EDGE_FONT, MARK_GAP, NODE_FONT, Layout, Point, layout
 
 __all__ = [
@@ -107,8 +106,7 @@ def svg_text(lay: Layout) -> str:
         )
         out.append("</g>")
     out.append("</g>")
-    if lay.initial_arrow is not None:
-        line, tri = lay.initial_arrow
+    for line, tri in lay.initial_arrows:
         out.append(
             f'<g class="initial"><line x1="{_f(line[0][0])}" y1="{_f(line[0][1])}" '
             f'x2="{_f(line[1][0])}" y2="{_f(line[1][1])}" stroke="black" '
@@ -205,8 +203,7 @@ def _render_png(lay: Layout, path: PathLike) -> None:
             zorder=2,
             bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.85},
         )
-    if lay.initial_arrow is not None:
-        line, tri = lay.initial_arrow
+    for line, tri in lay.initial_arrows:
         ax.plot(
             [line[0][0], line[1][0]],
             [line[0][1], line[1][1]],
@@ -263,7 +260,7 @@ def graphviz_available() -> bool:
     return shutil.which("dot") is not None
 
 
-def _draw_with_dot(automaton: Automaton, path: PathLike, fmt: str) -> None:
+def _draw_with_dot(automaton: Drawable, path: PathLike, fmt: str) -> None:
     exe = shutil.which("dot")
     if exe is None:
         raise DrawError("Graphviz 'dot' is not on PATH (install graphviz, or use --engine python)")
@@ -289,8 +286,11 @@ def _draw_with_dot(automaton: Automaton, path: PathLike, fmt: str) -> None:
     atomic_write(path, produce)
 
 
-def draw(automaton: Automaton, path: PathLike, engine: str = "auto") -> str:
+def draw(automaton: Drawable, path: PathLike, engine: str = "auto") -> str:
     """Draw ``automaton`` to ``path`` (``.svg`` or ``.png``); returns the engine used.
+
+    ``automaton`` may be a :class:`~swarmdes.des.NondeterministicAutomaton`: one
+    initial arrow per initial state, one edge per target.
 
     ``engine`` is ``"dot"`` (Graphviz, must be on PATH), ``"python"`` (the built-in
     layout; PNG needs matplotlib) or ``"auto"`` (dot if available, else python).

@@ -247,8 +247,9 @@ def fsm_text(automaton: Automaton | NondeterministicAutomaton, path: PathLike | 
     probability column where the model has one.
 
     Raises :class:`FormatError` if a name contains white space (the format has no
-    quoting) or the automaton has several initial states (the format has one: the
-    first state). Events without transitions are not written (the format cannot).
+    quoting) or the automaton has several initial states or none while it has states
+    (the format has one: the first state). Events without transitions are not written
+    (the format cannot).
     """
     where = None if path is None else str(path)
     a: Automaton | NondeterministicAutomaton
@@ -256,7 +257,15 @@ def fsm_text(automaton: Automaton | NondeterministicAutomaton, path: PathLike | 
         if len(automaton.initials) > 1:
             raise FormatError(
                 f"cannot write {automaton.name}: .fsm holds one initial state (the first "
-                f"listed), not {len(automaton.initials)}; write .gen or .json",
+                f"listed), not {len(automaton.initials)}; write .gen, .json or .cif",
+                where,
+            )
+        if not automaton.initials and automaton.states:
+            # the first state listed would read back as initial: a different language
+            raise FormatError(
+                f"cannot write {automaton.name}: .fsm cannot hold an automaton without "
+                "an initial state (its first state is the initial one); write .gen, "
+                ".json or .cif",
                 where,
             )
         a = automaton if all(isinstance(s, str) for s in automaton.states) else automaton.relabel()

@@ -1,7 +1,7 @@
 """A pure-Python layered layout of an automaton, for pictures without Graphviz.
 
 A small Sugiyama-style drawing: states are put in columns by breadth-first depth from
-the initial state, ordered within a column by the barycenter heuristic (a few
+the initial states, ordered within a column by the barycenter heuristic (a few
 alternating sweeps), and transitions are drawn as quadratic Bézier curves that bend
 apart when several connect the same two states (or go backwards), with self-loops as
 cubic loops around the state. :func:`layout` computes the geometry once, as a
@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-from ..automaton import Automaton
-from ._io import string_states
-from .dot import edge_groups
+from ..automaton import State
+from ..nondeterministic import NondeterministicAutomaton
+from .dot import Drawable, drawn_states, edge_groups, initial_states
 
 __all__ = [
     "Point",
@@ -72,7 +73,13 @@ class Layout:
     height: float
     nodes: list[NodeShape] = field(default_factory=list)
     edges: list[EdgeShape] = field(default_factory=list)
-    initial_arrow: tuple[list[Point], list[Point]] | None = None  # line, triangle
+    #: one (line, triangle) per initial state
+    initial_arrows: list[tuple[list[Point], list[Point]]] = field(default_factory=list)
+
+    @property
+    def initial_arrow(self) -> tuple[list[Point], list[Point]] | None:
+        """The first initial arrow (a deterministic automaton has at most one)."""
+        return self.initial_arrows[0] if self.initial_arrows else None
 
 
 def _text_width(text: str, size: float) -> float:
@@ -121,9 +128,18 @@ def _sample(path: list[Point], steps: int = 16) -> list[Point]:
     return out
 
 
-def _ranks(a: Automaton) -> dict[str, int]:
+def _targets(a: Drawable, s: State) -> Iterator[State]:
+    """The successors of ``s``, one per transition (several per event in an NFA)."""
+    if isinstance(a, NondeterministicAutomaton):
+        for targets in a.enabled(s).values():
+            yield from targets
+    else:
+        yield from a.enabled(s).values()
+
+
+def _ranks(a: Drawable) -> dict[str, int]:
     rank: dict[str, int] = {}
-    roots = ([a.initial] if a.initial is not None else []) + list(a.states)
+    roots = initial_states(a) + list(a.states)
     for root in roots:
         assert isinstance(root, str)
         if root in rank:
@@ -132,7 +148,7 @@ def _ranks(a: Automaton) -> dict[str, int]:
         queue = deque([root])
         while queue:
             s = queue.popleft()
-            for t in a.enabled(s).values():
+            for t in _targets(a, s):
                 assert isinstance(t, str)
                 if t not in rank:
                     rank[t] = rank[s] + 1
@@ -140,7 +156,7 @@ def _ranks(a: Automaton) -> dict[str, int]:
     return rank
 
 
-def _order_layers(a: Automaton, rank: dict[str, int], sweeps: int = 8) -> list[list[str]]:
+def _order_layers(a: Drawable, rank: dict[str, int], sweeps: int = 8) -> list[list[str]]:
     depth = max(rank.values(), default=-1) + 1
     layers: list[list[str]] = [[] for _ in range(depth)]
     # breadth-first discovery order as the starting order
@@ -173,9 +189,11 @@ def _order_layers(a: Automaton, rank: dict[str, int], sweeps: int = 8) -> list[l
     return layers
 
 
-def layout(automaton: Automaton) -> Layout:
-    """The geometry of a drawing of ``automaton`` (non-string states relabelled)."""
-    a = string_states(automaton)
+def layout(automaton: Drawable) -> Layout:
+    """The geometry of a drawing of ``automaton`` (non-string states relabelled);
+    a nondeterministic automaton gets one initial arrow per initial state."""
+    a = drawn_states(automaton)
+    initials = [str(s) for s in initial_states(a)]
     rank = _ranks(a)
     layers = _order_layers(a, rank)
     groups = edge_groups(a)
@@ -190,7 +208,7 @@ def layout(automaton: Automaton) -> Layout:
         w = _text_width(s, NODE_FONT)
         rx = max(18.0, w / 2 + 8)
         ry = rx if rx <= 30 else 20.0
-        nodes[s] = NodeShape(s, 0.0, 0.0, rx, ry, s in a.marked, s == a.initial)
+        nodes[s] = NodeShape(s, 0.0, 0.0, rx, ry, s in a.marked, s in initials)
 
     # columns: width of states plus room for the labels of edges between columns
     gap_labels = [0.0] * len(layers)
@@ -266,8 +284,8 @@ def layout(automaton: Automaton) -> Layout:
     for e in edges:
         for end, pt in ((e.source, e.path[0]), (e.target, e.arrow[0])):
             used[end].append(math.atan2(pt[1] - nodes[end].y, pt[0] - nodes[end].x))
-    if a.initial is not None:
-        used[str(a.initial)].append(math.pi)
+    for q in initials:
+        used[q].append(math.pi)
     candidates = [math.radians(d) for d in (-90, 90, -45, -135, 45, 135, 0, 180)]
 
     def clearance(angle: float, taken: list[float]) -> float:
@@ -299,13 +317,13 @@ def layout(automaton: Automaton) -> Layout:
             label = at(theta, apex_dist + push)
             edges.append(EdgeShape(s, s, evs, c, o, [start, c1, c2, base], tri, label, size))
 
-    init_arrow = None
-    if a.initial is not None:
-        node = nodes[str(a.initial)]
+    init_arrows = []
+    for q in initials:
+        node = nodes[q]
         frm = (node.x - node.rx - MARK_GAP - 34.0, node.y)
         tip = _boundary(node, frm)
         tri, base = _arrow(tip, frm)
-        init_arrow = ([frm, base], tri)
+        init_arrows.append(([frm, base], tri))
 
     # bounding box -> translate to a margin
     xs: list[float] = []
@@ -322,8 +340,8 @@ def layout(automaton: Automaton) -> Layout:
         ys += [p[1] for p in curve]
         xs += [e.label[0] - e.label_size[0] / 2, e.label[0] + e.label_size[0] / 2]
         ys += [e.label[1] - e.label_size[1] / 2, e.label[1] + e.label_size[1] / 2]
-    if init_arrow is not None:
-        xs.append(init_arrow[0][0][0])
+    for line, _tri in init_arrows:
+        xs.append(line[0][0])
     title_w = _text_width(a.name, 14.0)
     legend_w = 420.0
     if not xs:
@@ -343,7 +361,6 @@ def layout(automaton: Automaton) -> Layout:
         e.path = [mv(p) for p in e.path]
         e.arrow = [mv(p) for p in e.arrow]
         e.label = mv(e.label)
-    if init_arrow is not None:
-        init_arrow = ([mv(p) for p in init_arrow[0]], [mv(p) for p in init_arrow[1]])
+    moved = [([mv(p) for p in line], [mv(p) for p in tri]) for line, tri in init_arrows]
     ordered = [nodes[str(s)] for s in a.states]
-    return Layout(a.name, round(width, 1), round(height, 1), ordered, edges, init_arrow)
+    return Layout(a.name, round(width, 1), round(height, 1), ordered, edges, moved)
