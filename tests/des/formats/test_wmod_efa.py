@@ -360,8 +360,12 @@ def test_shared_variable_unfolding_equals_libfaudes_product_with_the_variable() 
     ("text", "message"),
     [
         (
-            SHARED.replace('Kind="PLANT" Name="P2"', 'Kind="SPEC" Name="P2"'),
-            "variable 'n' is shared by components of different kinds ('P1' (PLANT), 'P2' (SPEC))",
+            # a SPEC's memory n read by a PLANT on an uncontrollable event (test_wmod_mixed)
+            SHARED.replace('Kind="PLANT" Name="P2"', 'Kind="SPEC" Name="P2"').replace(
+                'EventDecl Kind="CONTROLLABLE" Name="acquire"',
+                'EventDecl Kind="UNCONTROLLABLE" Name="acquire"',
+            ),
+            "on the uncontrollable event 'acquire' assigns variable 'n', which SPEC 'P2' updates",
         ),
         (
             BUFFER.replace(
@@ -380,7 +384,7 @@ def test_shared_variable_unfolding_equals_libfaudes_product_with_the_variable() 
         ),
         (
             BUFFER.replace("<ComponentList>\n", '<ComponentList>\n<InstanceComponent Name="I"/>'),
-            "<InstanceComponent> in <ComponentList> is not supported",
+            "instance 'I': <InstanceComponent> without a ModuleName",
         ),
         (
             # two put edges enabled at x = 0 leading to different valuations

@@ -33,10 +33,13 @@ its node carries the proposition ``:accepting``, and a component whose alphabet 
 not contain ``:accepting`` at all has every state marked (so we write ``:accepting``
 as a blocked event for an automaton without marked states).
 
-Extended finite automata and parametrised modules are read by expanding and
-unfolding them (:mod:`.wmod_read`, :mod:`.wmod_efa`): variables with finite ranges,
-guards and actions, ``foreach`` blocks, constants, event aliases, indexed names.
-Instances, parameter bindings, group nodes and primed variables in guards are
+Extended finite automata, parametrised modules and instances are read by expanding
+and unfolding them (:mod:`.wmod_read`, :mod:`.wmod_graph`, :mod:`.wmod_instance`,
+:mod:`.wmod_kinds`, :mod:`.wmod_efa`): variables with finite ranges, guards and
+actions (also shared by components of different kinds, which keep their kinds),
+``foreach`` blocks, constants, event aliases, indexed names, and
+``<InstanceComponent>`` with ``<ParameterBinding>`` (the instantiated module read from
+the file next to the including one). Group nodes and primed variables in guards are
 rejected with a :class:`FormatError` naming the file, line and construct.
 """
 
@@ -66,8 +69,10 @@ def parse_wmod(
 
     Extended finite automata (variables, guards and actions), ``foreach`` blocks,
     constants, event aliases and indexed names are expanded and unfolded into plain
-    automata (:mod:`.wmod_read`, :mod:`.wmod_efa`); ``limits`` bounds what the
-    unfolding may build (default: :func:`~.limits.default_limits`).
+    automata (:mod:`.wmod_read`, :mod:`.wmod_kinds`, :mod:`.wmod_efa`); ``limits``
+    bounds what the unfolding may build (default: :func:`~.limits.default_limits`).
+    Instances (``<InstanceComponent>``) are resolved relative to ``path``, so a
+    module with instances needs it (:mod:`.wmod_instance`).
     """
     where = None if path is None else str(path)
     return ModuleReader(parse_xml(data, where), where, limits).read()
@@ -76,8 +81,11 @@ def parse_wmod(
 def read_wmod(path: PathLike, limits: ReadLimits | None = None) -> list[tuple[str, Automaton]]:
     """Read a Waters module: every component as ``(kind, automaton)``, in file order.
 
-    ``kind`` is one of :data:`COMPONENT_KINDS`. Components that share variables come
-    out as one unfolded automaton named ``A||B`` (docs/formats.md, "Waters .wmod").
+    ``kind`` is one of :data:`COMPONENT_KINDS`. Components of one kind that share
+    variables come out as one unfolded automaton named ``A||B``; components of
+    different kinds sharing variables as a PLANT part and a specification part of
+    their own kinds (docs/formats.md, "Variables shared by components of different
+    kinds"); the components of an instance ``I`` named ``I.comp``.
     """
     return parse_wmod(Path(path).read_bytes(), path, limits)[1]
 

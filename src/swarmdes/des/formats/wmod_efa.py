@@ -18,10 +18,10 @@ Semantics chosen (docs/formats.md, "Waters .wmod"):
 * **Shared variables compose.** Components that share a variable (directly or through
   a chain of variables) are unfolded *together*, as their synchronous product over
   the shared valuation: an event in several of their alphabets needs an enabled edge
-  in each. The result is one automaton named ``A||B`` standing where ``A`` stood.
-  They must be of one kind (all PLANT, or all SPEC, ...); otherwise the module is
-  refused with an error naming the variable, because a plant/spec mixture has no
-  kind of its own.
+  in each. Of one kind, the result is one automaton named ``A||B`` standing where
+  ``A`` stood; of different kinds, :mod:`.wmod_kinds` decides which components and
+  variables each automaton covers, and which variables it leaves to another
+  (``untracked``).
 * **Marking.** A state is marked when every location in it is marked (a component
   without ``:accepting`` in its alphabet has all locations marked) and every variable
   with a ``<VariableMarking>`` for ``:accepting`` satisfies it.
@@ -45,84 +45,16 @@ from typing import TYPE_CHECKING
 from ..automaton import Automaton
 from ..errors import FormatError, ModelError
 from .wmod_expr import Expr, ExprError, Value, VarSlot, compile_expr
+from .wmod_graph import expr_variables
 
 if TYPE_CHECKING:
-    from .wmod_read import Component, ModuleReader
+    from .wmod_read import Component, ModuleReader, VarNames
 
-__all__ = ["unfold_module", "unfold"]
+__all__ = ["unfold"]
 
 Valuation = tuple[Value, ...]
+Where = str | None
 _Fn = Callable[[Sequence[Value]], Value]
-
-
-def unfold_module(reader: ModuleReader) -> list[tuple[str, Automaton]]:
-    """Every component of the expanded module as ``(kind, automaton)``, in file order;
-    components sharing variables are unfolded together (the module docstring)."""
-    comps = reader.components
-    for c in comps:
-        c.variables = reader.variables_used(c)
-    group_of: dict[int, int] = {}  # component index -> group leader
-    owner: dict[str, int] = {}  # variable -> first component using it
-    parent = list(range(len(comps)))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i, c in enumerate(comps):
-        for var in c.variables:
-            if var in owner:
-                parent[find(i)] = find(owner[var])
-            else:
-                owner[var] = i
-    for vname, variable in reader.variables.items():
-        if vname not in owner and variable.marking is not None:
-            raise reader.err(
-                f"variable {vname!r} has a marking predicate but no component uses it",
-                variable.line,
-            )
-    for i in range(len(comps)):
-        group_of[i] = find(i)
-    out: list[tuple[str, Automaton]] = []
-    done: set[int] = set()
-    for i, c in enumerate(comps):
-        leader = group_of[i]
-        if not c.extended and not c.variables:  # a plain automaton, node for node
-            out.append((c.kind, reader.plain_automaton(c)))
-            continue
-        if leader in done:
-            continue
-        done.add(leader)
-        members = [comps[j] for j in range(len(comps)) if group_of[j] == leader]
-        variables: dict[str, None] = {}
-        for m in members:
-            variables.update(dict.fromkeys(m.variables))
-        kinds = {m.kind for m in members}
-        if len(kinds) > 1:
-            mixed = [v for v in variables if len({m.kind for m in members if v in m.variables}) > 1]
-            shared = (mixed or list(variables))[0]
-            users = ", ".join(f"{m.name!r} ({m.kind})" for m in members if shared in m.variables)
-            raise reader.err(
-                f"variable {shared!r} is shared by components of different kinds ({users}); "
-                "swarmdes unfolds components that share variables into one automaton, "
-                "which needs one kind",
-                reader.variables[shared].line,
-            )
-        out.append((c.kind, unfold(reader, members, list(variables))))
-    seen: dict[str, str] = {}
-    for kind, automaton in out:
-        # components sharing variables come out as one automaton 'A||B', which a
-        # component of that very name would otherwise silently duplicate
-        if automaton.name in seen:
-            raise reader.err(
-                f"component {automaton.name!r} is defined twice after unfolding "
-                "(components sharing variables are named after all of them, joined by '||')",
-                next(c.line for c in comps if c.name == automaton.name.split("||")[0]),
-            )
-        seen[automaton.name] = kind
-    return out
 
 
 def _state_name(locs: Sequence[str], names: Sequence[str], vals: Valuation) -> str:
@@ -132,10 +64,27 @@ def _state_name(locs: Sequence[str], names: Sequence[str], vals: Valuation) -> s
     return base + "{" + ",".join(f"{n}={v}" for n, v in zip(names, vals, strict=True)) + "}"
 
 
-def unfold(reader: ModuleReader, members: list[Component], var_names: list[str]) -> Automaton:
-    """The reachable plain automaton of ``members`` over the variables ``var_names``."""
-    where = reader.where
-    slots = {name: i for i, name in enumerate(var_names)}
+def unfold(
+    reader: ModuleReader,
+    members: list[Component],
+    var_names: list[str],
+    *,
+    name: str | None = None,
+    untracked: frozenset[str] = frozenset(),
+    marking_members: frozenset[int] | None = None,
+    marking_vars: frozenset[str] | None = None,
+    note: str = "",
+) -> Automaton:
+    """The reachable plain automaton of ``members`` over the variables ``var_names``.
+
+    ``untracked`` variables are left to other automata (:mod:`.wmod_kinds`): a guard
+    that reads one is dropped (the automaton allows more, the one tracking the
+    variable restricts) and an action that assigns one is dropped. A state is marked
+    when the locations of the members numbered in ``marking_members`` (default: all)
+    are marked and the predicates of the ``marking_vars`` (default: all of
+    ``var_names``) hold. ``name`` defaults to the members' names joined by ``||``;
+    ``note`` is added to a nondeterminism error."""
+    slots = {n: k for k, n in enumerate(var_names)}
     atoms: dict[str, Value] = {}
     for var in reader.variables.values():
         for v in var.values:
@@ -144,37 +93,52 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     domains = [frozenset(reader.variables[n].values) for n in var_names]
 
     def lookup_for(
-        scope: dict[str, Value], local: dict[str, int]
+        scope: dict[str, Value], names: VarNames, local: dict[str, int]
     ) -> Callable[[str, int], Value | VarSlot]:
-        def lookup(name: str, line: int) -> Value | VarSlot:
-            if name in scope:
-                return scope[name]
-            if name in local:
-                return VarSlot(local[name], name)
-            if name in reader.variables:
-                raise ExprError(f"variable {name!r} is not in scope here", line)
-            if name in atoms:
-                return atoms[name]
-            raise ExprError(f"unknown name {name!r}", line)
+        def lookup(ident: str, line: int) -> Value | VarSlot:
+            if ident in scope:
+                return scope[ident]
+            full = names.resolve(ident)
+            if full is not None:
+                if full in local:
+                    return VarSlot(local[full], ident)
+                raise ExprError(f"variable {ident!r} is not in scope here", line)
+            if ident in atoms:
+                return atoms[ident]
+            raise ExprError(f"unknown name {ident!r}", line)
 
         return lookup
 
-    def compile_at(expr: Expr, scope: dict[str, Value], local: dict[str, int]) -> _Fn:
+    def compile_at(
+        expr: Expr, scope: dict[str, Value], names: VarNames, local: dict[str, int], where: Where
+    ) -> _Fn:
         try:
-            return compile_expr(expr, lookup_for(scope, local))
+            fn = compile_expr(expr, lookup_for(scope, names, local))
         except ExprError as e:
             raise FormatError(e.message, where, e.line) from None
 
-    def predicate_at(expr: Expr, scope: dict[str, Value], local: dict[str, int]) -> _Fn:
+        def located(vals: Sequence[Value]) -> Value:
+            try:
+                return fn(vals)
+            except ExprError as e:  # division by zero, an atom compared with an integer
+                raise FormatError(e.message, where, e.line) from None
+
+        return located
+
+    def predicate_at(
+        expr: Expr, scope: dict[str, Value], names: VarNames, local: dict[str, int], where: Where
+    ) -> _Fn:
         """A guard, initial or marking predicate: its value must be an integer (a
         boolean), or an atom or a range would count as true, silently."""
-        fn = compile_at(expr, scope, local)
+        fn = compile_at(expr, scope, names, local, where)
         line = expr.line
 
         def truth(vals: Sequence[Value]) -> Value:
             value = fn(vals)
             if isinstance(value, bool) or not isinstance(value, int):
-                raise ExprError(f"a predicate has the value {value!r}, not true or false", line)
+                raise FormatError(
+                    f"a predicate has the value {value!r}, not true or false", where, line
+                )
             return value
 
         return truth
@@ -182,44 +146,59 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     # initial values and marking predicates of the variables
     initial: list[Value] = []
     markings: list[tuple[int, _Fn]] = []
-    for i, name in enumerate(var_names):
-        var = reader.variables[name]
+    for k, vname in enumerate(var_names):
+        var = reader.variables[vname]
         if var.initial is None:
-            raise reader.err(f"variable {name!r} has no <VariableInitial>", var.line)
-        pred = predicate_at(var.initial, var.scope, {name: 0})
-        try:
-            starts = [v for v in var.values if pred((v,))]
-        except ExprError as bad:
-            raise FormatError(bad.message, where, bad.line) from None
+            raise FormatError(f"variable {vname!r} has no <VariableInitial>", var.where, var.line)
+        pred = predicate_at(var.initial, var.scope, var.names, {vname: 0}, var.where)
+        starts = [v for v in var.values if pred((v,))]
         if len(starts) != 1:
             shown = ", ".join(map(str, starts[:5])) + (", ..." if len(starts) > 5 else "")
-            raise reader.err(
-                f"variable {name!r} has {len(starts)} initial values ({shown}); "
+            raise FormatError(
+                f"variable {vname!r} has {len(starts)} initial values ({shown}); "
                 "the unfolding needs exactly one",
+                var.where,
                 var.line,
             )
         initial.append(starts[0])
-        if var.marking is not None:
-            markings.append((i, predicate_at(var.marking, var.scope, {name: 0})))
+        if var.marking is not None and (marking_vars is None or vname in marking_vars):
+            markings.append(
+                (k, predicate_at(var.marking, var.scope, var.names, {vname: 0}, var.where))
+            )
 
-    # the edges of each member, compiled
-    Compiled = tuple[str, list[_Fn], list[tuple[int, str, _Fn, int]], int]
+    # the edges of each member, compiled (without what reads or assigns `untracked`)
+    Action = tuple[int, str, _Fn, int, Where]
+    Compiled = tuple[str, list[_Fn], list[Action], int]
     edges: list[dict[tuple[str, str], list[Compiled]]] = []
     for m in members:
         table: dict[tuple[str, str], list[Compiled]] = {}
         for e in m.edges:
-            guards = [predicate_at(g, m.scope, slots) for g in e.guards]
-            actions = [
-                (slots[var], op, compile_at(rhs, m.scope, slots), line)
-                for var, op, rhs, line in e.actions
+            guards = [
+                predicate_at(g, m.scope, m.names, slots, m.where)
+                for g in e.guards
+                if not untracked.intersection(expr_variables(m, g))
             ]
+            actions: list[Action] = []
+            for var_name, op, rhs, line in e.actions:
+                if var_name in untracked:
+                    continue
+                if untracked.intersection(expr_variables(m, rhs)):  # defensive: wmod_kinds
+                    raise FormatError(
+                        f"component {m.name!r}: {var_name!r} is assigned from a variable "
+                        "tracked elsewhere",
+                        m.where,
+                        line,
+                    )
+                fn = compile_at(rhs, m.scope, m.names, slots, m.where)
+                actions.append((slots[var_name], op, fn, line, m.where))
             for ev, _ in e.events:
                 table.setdefault((e.src, ev), []).append((e.dst, guards, actions, e.line))
         edges.append(table)
     alphabet = sorted({ev for m in members for ev in m.alphabet}, key=lambda n: reader.order[n])
     users = {ev: [k for k, m in enumerate(members) if ev in m.alphabet] for ev in alphabet}
     marked_locs = [m.marked if m.accepting_in_alphabet else set(m.nodes) for m in members]
-    name = "||".join(m.name for m in members)
+    counted = range(len(members)) if marking_members is None else sorted(marking_members)
+    name = "||".join(m.name for m in members) if name is None else name
     events = tuple(reader.events[ev] for ev in alphabet)
     if any(not m.nodes for m in members):
         return Automaton(name, (), events, (), None, frozenset())
@@ -227,7 +206,7 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
     index = {start: 0}
     order = [start]
     transitions: list[tuple[int, str, int]] = []
-    line0 = members[0].line
+    line0, where0 = members[0].line, members[0].where
 
     def step(
         locs: tuple[str, ...], vals: Valuation, ev: str
@@ -248,8 +227,11 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
             ok = True
             for k, dst, actions in combo:
                 new_locs[k] = dst
-                for slot, op, fn, aline in actions:
-                    value = _apply(op, vals[slot], fn(vals), aline)
+                for slot, op, fn, aline, awhere in actions:
+                    try:
+                        value = _apply(op, vals[slot], fn(vals), aline)
+                    except ExprError as e:
+                        raise FormatError(e.message, awhere, e.line) from None
                     if assigned.get(slot, value) != value:
                         ok = False  # two edges assign different values: no next state
                     assigned[slot] = value
@@ -262,45 +244,39 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
         return targets
 
     pos = 0
-    try:
-        while pos < len(order):
-            locs, vals = order[pos]
-            for ev in alphabet:
-                targets = step(locs, vals, ev)
-                if len(targets) > 1:
-                    shown = " and ".join(
-                        sorted(_state_name(t[0], var_names, t[1]) for t in targets)[:2]
-                    )
-                    raise FormatError(
-                        f"component {name!r}: nondeterministic: state "
-                        f"{_state_name(locs, var_names, vals)!r} has several transitions on "
-                        f"{ev!r} (to {shown})",
-                        where,
-                        line0,
-                    )
-                for target in targets:
-                    j = index.get(target)
-                    if j is None:
-                        j = index[target] = len(order)
-                        order.append(target)
-                        reader.limits.check("states", len(order), where, line0)
-                    transitions.append((pos, ev, j))
-                    reader.limits.check("transitions", len(transitions), where, line0)
-            pos += 1
-    except ExprError as e:
-        raise FormatError(e.message, where, e.line) from None
+    while pos < len(order):
+        locs, vals = order[pos]
+        for ev in alphabet:
+            targets = step(locs, vals, ev)
+            if len(targets) > 1:
+                shown = " and ".join(
+                    sorted(_state_name(t[0], var_names, t[1]) for t in targets)[:2]
+                )
+                raise FormatError(
+                    f"component {name!r}: nondeterministic: state "
+                    f"{_state_name(locs, var_names, vals)!r} has several transitions on "
+                    f"{ev!r} (to {shown}){note}",
+                    where0,
+                    line0,
+                )
+            for target in targets:
+                j = index.get(target)
+                if j is None:
+                    j = index[target] = len(order)
+                    order.append(target)
+                    reader.limits.check("states", len(order), where0, line0)
+                transitions.append((pos, ev, j))
+                reader.limits.check("transitions", len(transitions), where0, line0)
+        pos += 1
     names = [_state_name(locs, var_names, vals) for locs, vals in order]
     if len(set(names)) != len(names):
-        raise reader.err(f"component {name!r}: unfolded state names collide", line0)
+        raise FormatError(f"component {name!r}: unfolded state names collide", where0, line0)
     marked = set()
-    try:
-        for (locs, vals), sname in zip(order, names, strict=True):
-            if all(loc in marked_locs[k] for k, loc in enumerate(locs)) and all(
-                fn((vals[i],)) for i, fn in markings
-            ):
-                marked.add(sname)
-    except ExprError as e:  # a marking predicate that divides by zero, compares atoms...
-        raise FormatError(e.message, where, e.line) from None
+    for (locs, vals), sname in zip(order, names, strict=True):
+        if all(locs[k] in marked_locs[k] for k in counted) and all(
+            fn((vals[k],)) for k, fn in markings
+        ):
+            marked.add(sname)
     try:
         return Automaton(
             name,
@@ -311,7 +287,7 @@ def unfold(reader: ModuleReader, members: list[Component], var_names: list[str])
             frozenset(marked),
         )
     except ModelError as err:  # defensive
-        raise reader.err(str(err), line0) from None
+        raise FormatError(str(err), where0, line0) from None
 
 
 def _apply(op: str, old: Value, rhs: Value, line: int) -> Value:

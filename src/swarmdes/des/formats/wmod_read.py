@@ -4,12 +4,19 @@ The reader works in two steps. First it *expands* the module: constants
 (``<ConstantAlias>``), indexed event declarations (``<EventDecl>`` with a
 ``<RangeList>``: ``start[0]``, ``start[1]``, ...), event aliases (``<EventAlias>``),
 ``<ForeachComponent>`` blocks around components and ``<ForeachEvent>`` blocks in label
-lists, and indexed names (``machine[i]``, ``start[i+1]``) are all resolved, which leaves
-plain components, variables (``<VariableComponent>``) and edges with guards and actions
-(``<GuardActionBlock>``). Then a component that touches no variable and carries no
-guard or action becomes an :class:`~swarmdes.des.Automaton` node for node (every
-node, reachable or not), and the components that use variables are unfolded by
-:func:`.wmod_efa.unfold` (docs/formats.md, "Waters .wmod").
+lists, indexed names (``machine[i]``, ``start[i+1]``) and instances of other modules
+(``<InstanceComponent>``, :mod:`.wmod_instance`) are all resolved, which leaves plain
+components, variables (``<VariableComponent>``) and edges with guards and actions
+(``<GuardActionBlock>``); the graphs themselves are read by :mod:`.wmod_graph`. Then a
+component that touches no variable and carries no guard or action becomes an
+:class:`~swarmdes.des.Automaton` node for node (every node, reachable or not), and the
+components that use variables are unfolded (:mod:`.wmod_kinds`, :mod:`.wmod_efa`;
+docs/formats.md, "Waters .wmod").
+
+One :class:`ModuleReader` reads one module file. An instance is read by a reader of
+its own over the instantiated file, writing into the same :class:`ModuleState`: its
+local names (components, variables, events that are not bound parameters) are
+prefixed with the instance name and a dot, as Waters names them (``inst.comp``).
 """
 
 from __future__ import annotations
@@ -17,18 +24,15 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from ..automaton import Automaton, State
-from ..errors import FormatError, ModelError
+from ..automaton import Automaton
+from ..errors import FormatError
 from ..events import Event
 from .limits import ReadLimits, default_limits
 from .wmod_expr import (
-    ASSIGNMENTS,
-    Binary,
     EnumSet,
     Expr,
     ExprError,
     Ident,
-    Unary,
     Value,
     VarSlot,
     evaluate,
@@ -37,17 +41,31 @@ from .wmod_expr import (
 )
 from .wmod_xml import XmlNode
 
-__all__ = ["COMPONENT_KINDS", "ACCEPTING", "Edge", "Component", "Variable", "ModuleReader"]
+__all__ = [
+    "COMPONENT_KINDS",
+    "ACCEPTING",
+    "SCOPES",
+    "Edge",
+    "Component",
+    "Variable",
+    "VarNames",
+    "ModuleState",
+    "ModuleReader",
+]
 
 COMPONENT_KINDS = ("PLANT", "SPEC", "SUPERVISOR", "PROPERTY")
 ACCEPTING = ":accepting"
+SCOPES = ("LOCAL", "OPTIONAL_PARAMETER", "REQUIRED_PARAMETER")
+"""Waters' ``Scope`` attribute of ``<EventDecl>`` and ``<ConstantAlias>``: a name of
+the module itself, or a parameter an instance may or must bind."""
 _FOREACH = ("ForeachComponent", "ForeachEvent", "ForeachEventAlias", "Foreach")
 
 
 @dataclass
 class Edge:
-    """One edge after expansion: its events, guards and ``(variable, op, rhs, line)``
-    actions, with the constants of its scope."""
+    """One edge after expansion: its events (global names), guards and
+    ``(variable, op, rhs, line)`` actions (the variable as written in the module until
+    :func:`.wmod_graph.resolve_component` names it globally)."""
 
     src: str
     dst: str
@@ -57,12 +75,29 @@ class Edge:
     line: int
 
 
+class VarNames:
+    """The variables one module (or instance) can name: ``resolve`` gives the global
+    name of a variable as written there, or ``None``. The top module sees every
+    variable under its own name; an instance sees only its own, prefixed ones."""
+
+    def __init__(self, variables: dict[str, Variable], local: dict[str, str] | None) -> None:
+        self.variables = variables
+        self.local = local
+
+    def resolve(self, name: str) -> str | None:
+        if self.local is None:
+            return name if name in self.variables else None
+        return self.local.get(name)
+
+
 @dataclass
 class Component:
     name: str
     kind: str
     line: int
     scope: dict[str, Value]
+    names: VarNames
+    where: str | None
     nodes: list[str] = field(default_factory=list)
     node_line: dict[str, int] = field(default_factory=dict)
     initial: list[tuple[str, int]] = field(default_factory=list)
@@ -72,35 +107,88 @@ class Component:
     edges: list[Edge] = field(default_factory=list)
     extended: bool = False  # has a guard/action block
     variables: list[str] = field(default_factory=list)  # used, in order of first use
+    writes: set[str] = field(default_factory=set)  # assigned by an action
 
 
 @dataclass
 class Variable:
-    name: str
+    name: str  # global (prefixed inside an instance)
+    local_name: str  # as its module writes it
     line: int
     values: tuple[Value, ...]
     initial: Expr | None
     marking: Expr | None  # the :accepting predicate, if any
     scope: dict[str, Value]
+    names: VarNames
+    where: str | None
+
+
+@dataclass
+class ModuleState:
+    """What every reader of one top module and its instances writes into."""
+
+    limits: ReadLimits
+    events: dict[str, Event] = field(default_factory=dict)
+    order: dict[str, int] = field(default_factory=dict)
+    propositions: set[str] = field(default_factory=set)
+    variables: dict[str, Variable] = field(default_factory=dict)
+    components: list[Component] = field(default_factory=list)
+    atoms: dict[str, str] = field(default_factory=dict)  # enumeration atom -> its variable
+    variable_values: int = 0  # the values of every variable's range, together
+    elements: int = 0  # elements the foreach blocks and instances expand to, together
+    trees: dict[str, XmlNode] = field(default_factory=dict)  # parsed instantiated files
+
+
+@dataclass
+class Site:
+    """Where an instance is written: the including file and line, for the errors
+    that belong there (an unbound required parameter)."""
+
+    name: str
+    module: str
+    where: str | None
+    line: int
 
 
 class ModuleReader:
     """Expands one module (see the module docstring); :meth:`read` gives the
     components as ``(kind, automaton)``."""
 
-    def __init__(self, root: XmlNode, where: str | None, limits: ReadLimits | None) -> None:
+    def __init__(
+        self,
+        root: XmlNode,
+        where: str | None,
+        limits: ReadLimits | None,
+        *,
+        state: ModuleState | None = None,
+        prefix: str = "",
+        chain: tuple[str, ...] = (),
+        site: Site | None = None,
+        event_bindings: dict[str, list[str]] | None = None,
+        constant_bindings: dict[str, Value] | None = None,
+    ) -> None:
         self.root = root
         self.where = where
-        self.limits = default_limits() if limits is None else limits
-        self.events: dict[str, Event] = {}
-        self.propositions: set[str] = set()
-        self.order: dict[str, int] = {}
+        if state is None:
+            state = ModuleState(default_limits() if limits is None else limits)
+        self.state = state
+        self.limits = self.state.limits
+        self.events = self.state.events
+        self.order = self.state.order
+        self.propositions = self.state.propositions
+        self.variables = self.state.variables
+        self.components = self.state.components
+        self.atoms = self.state.atoms
+        self.prefix = prefix  # '' for the top module, 'inst.' inside an instance
+        self.chain = chain  # the resolved files of the instances around this module
+        self.site = site
+        self.event_bindings = event_bindings or {}
+        self.constant_bindings = constant_bindings or {}
         self.constants: dict[str, Value] = {}
         self.aliases: dict[str, list[str]] = {}
-        self.variables: dict[str, Variable] = {}
-        self.components: list[Component] = []
-        self.atoms: dict[str, str] = {}  # enumeration atom -> the variable declaring it
-        self.variable_values = 0  # the values of every variable's range, together
+        # the event and proposition names this module declares -> their global names
+        self.names: dict[str, list[str]] = {}
+        self.var_names = VarNames(self.variables, {} if prefix else None)
 
     def err(self, message: str, node: XmlNode | int | None) -> FormatError:
         line = node if isinstance(node, int) or node is None else node.line
@@ -113,7 +201,7 @@ class ModuleReader:
         def lookup(name: str, line: int) -> Value | VarSlot:
             if name in scope:
                 return scope[name]
-            if name in self.variables:
+            if self.var_names.resolve(name) is not None:
                 raise ExprError(f"variable {name!r} where a constant is needed", line)
             raise ExprError(f"unknown name {name!r}", line)
 
@@ -132,7 +220,8 @@ class ModuleReader:
             raise self.err(e.message, e.line) from None
 
     def name_of(self, node: XmlNode, scope: dict[str, Value], what: str) -> str:
-        """The (possibly indexed) name of a component or variable element."""
+        """The (possibly indexed) name of a component, instance or variable element,
+        as the module writes it (no instance prefix)."""
         name = node.attrs.get("Name")
         idents = [c for c in node.parts() if c.tag in ("SimpleIdentifier", "IndexedIdentifier")]
         if idents and not name:
@@ -186,8 +275,26 @@ class ModuleReader:
     # --- the module ---------------------------------------------------------------
 
     def read(self) -> tuple[str, list[tuple[str, Automaton]]]:
-        from .wmod_efa import unfold_module
+        """The top module: its name and its components as ``(kind, automaton)``."""
+        from .wmod_kinds import unfold_module
 
+        self.expand()
+        names: dict[str, Component] = {}
+        for comp in self.components:
+            if comp.name in names:
+                first = names[comp.name]
+                raise FormatError(
+                    f"component {comp.name!r} is defined twice (first at "
+                    f"{_place(first.where, first.line, comp.where)})",
+                    comp.where,
+                    comp.line,
+                )
+            names[comp.name] = comp
+        return self.root.attrs.get("Name", ""), unfold_module(self)
+
+    def expand(self) -> None:
+        """Read the declarations and the components of this module (and of the
+        instances in it) into the shared :class:`ModuleState`."""
         root = self.root
         if root.tag != "Module":
             raise self.err(f"expected a Waters <Module>, found <{root.tag}>", root)
@@ -209,24 +316,18 @@ class ModuleReader:
             raise self.err("missing <ComponentList>", root)
         for comp_list in comp_lists:
             self.read_component_list(comp_list.parts(), dict(self.constants))
-        names: dict[str, int] = {}
-        for comp in self.components:
-            if comp.name in names:
-                raise self.err(
-                    f"component {comp.name!r} is defined twice (first at line {names[comp.name]})",
-                    comp.line,
-                )
-            names[comp.name] = comp.line
-        return root.attrs.get("Name", ""), unfold_module(self)
 
     def check_expansion(self, root: XmlNode) -> None:
         """Count the elements the foreach blocks expand to, before anything is built,
         stopping past the states and transitions limits together (every node or edge
         label is a few elements): nested blocks multiply (``0..1999`` inside ``0..1999``
-        is four million components), and even empty bodies cost an iteration each."""
+        is four million components), and even empty bodies cost an iteration each.
+        The count runs on across the instances of a module: each instance expands
+        its module anew, so 1,000 instances of a module that itself holds 1,000
+        instances are counted as what they build."""
         limit = self.limits.states + self.limits.transitions
         static: dict[int, tuple[int, bool]] = {}  # id -> (elements, holds a foreach)
-        total = 0
+        total = self.state.elements
 
         def measure(node: XmlNode) -> tuple[int, bool]:
             key = id(node)
@@ -265,8 +366,9 @@ class ModuleReader:
                     walk(child, scope)
             if total > limit:
                 raise self.err(
-                    f"the foreach blocks expand to more than {limit:,} elements (limits "
-                    "'states' + 'transitions'; raise them with SWARMDES_MAX_STATES=N, "
+                    f"the foreach blocks expand to more than {limit:,} elements (instances "
+                    "counted with their modules; limits 'states' + 'transitions'; raise them "
+                    "with SWARMDES_MAX_STATES=N, "
                     "SWARMDES_MAX_TRANSITIONS=N or limits=ReadLimits(...))",
                     node,
                 )
@@ -274,19 +376,47 @@ class ModuleReader:
         for child in root.parts():
             if child.tag != "ConstantAliasList":
                 walk(child, dict(self.constants))
+        self.state.elements = total
+
+    def scope_of(self, decl: XmlNode, what: str) -> str:
+        scope = decl.attrs.get("Scope", "LOCAL")
+        if scope not in SCOPES:
+            raise self.err(
+                f"{what}: Scope must be one of {', '.join(SCOPES)}, not {scope[:40]!r}", decl
+            )
+        return scope
+
+    def unbound(self, what: str, name: str) -> FormatError:
+        """An instance leaves a required parameter of its module unbound."""
+        assert self.site is not None
+        return FormatError(
+            f"instance {self.site.name!r} of module {self.site.module!r}: required "
+            f"{what} parameter {name!r} is not bound (no <ParameterBinding Name={name!r}>)",
+            self.site.where,
+            self.site.line,
+        )
 
     def read_constants(self, node: XmlNode) -> None:
         for alias in node.parts():
             if alias.tag != "ConstantAlias":
                 raise self.unsupported(alias, "<ConstantAliasList>")
             name = alias.attrs.get("Name")
-            body = [
-                c for p in alias.parts() if p.tag == "ConstantAliasExpression" for c in p.parts()
-            ]
-            if not name or len(body) != 1:
+            if not name:
                 raise self.err("<ConstantAlias> needs a Name and one expression", alias)
             if name in self.constants:
                 raise self.err(f"constant {name!r} is defined twice", alias)
+            scope = self.scope_of(alias, f"constant {name!r}")
+            if self.site is not None and scope != "LOCAL":
+                if name in self.constant_bindings:
+                    self.constants[name] = self.constant_bindings[name]
+                    continue
+                if scope == "REQUIRED_PARAMETER":
+                    raise self.unbound("constant", name)
+            body = [
+                c for p in alias.parts() if p.tag == "ConstantAliasExpression" for c in p.parts()
+            ]
+            if len(body) != 1:
+                raise self.err("<ConstantAlias> needs a Name and one expression", alias)
             self.constants[name] = self.value(body[0], self.constants)
 
     def read_events(self, decl_list: XmlNode) -> None:
@@ -297,6 +427,7 @@ class ModuleReader:
             if not name:
                 raise self.err("<EventDecl> without a Name", decl)
             kind = decl.attrs.get("Kind")
+            scope = self.scope_of(decl, f"event {name!r}")
             names = [name]
             for child in decl.parts():
                 if child.tag != "RangeList":
@@ -316,15 +447,66 @@ class ModuleReader:
                     f"PROPOSITION, not {kind!r}",
                     decl,
                 )
+            if any(n in self.names for n in names):
+                raise self.err(f"event {name!r} is declared twice", decl)
+            if self.site is not None and scope != "LOCAL":
+                if name in self.event_bindings:
+                    if len(names) > 1:
+                        raise self.err(
+                            f"event parameter {name!r} with a <RangeList> cannot be bound "
+                            "(indexed event parameters are not supported)",
+                            decl,
+                        )
+                    self.bind_event(name, kind, decl)
+                    continue
+                if scope == "REQUIRED_PARAMETER":
+                    raise self.unbound("event", name)
+                # an optional parameter left unbound is an event of the instance's own
             for n in names:
-                if n in self.events or n in self.propositions:
-                    raise self.err(f"event {n!r} is declared twice", decl)
-                if kind == "PROPOSITION":
+                if n == ACCEPTING and kind == "PROPOSITION":
+                    # the marking proposition is one for every module (Waters' :accepting)
+                    self.names[n] = [n]
                     self.propositions.add(n)
+                    continue
+                full = self.prefix + n
+                if full in self.events or full in self.propositions:
+                    raise self.err(f"event {full!r} is declared twice", decl)
+                self.names[n] = [full]
+                if kind == "PROPOSITION":
+                    self.propositions.add(full)
                 else:
-                    self.events[n] = Event(n, kind == "CONTROLLABLE", obs_text in ("true", "1"))
-                    self.order[n] = len(self.order)
+                    self.events[full] = Event(
+                        full, kind == "CONTROLLABLE", obs_text in ("true", "1")
+                    )
+                    self.order[full] = len(self.order)
             self.limits.check("events", len(self.events), self.where, decl.line)
+
+    def bind_event(self, name: str, kind: str, decl: XmlNode) -> None:
+        """Bind the event parameter ``name`` to the events the instance gives it."""
+        bound = self.event_bindings[name]
+        for full in bound:
+            if kind == "PROPOSITION":
+                ok = full in self.propositions
+                wanted = "a proposition"
+            else:
+                event = self.events.get(full)
+                ok = event is not None and event.controllable == (kind == "CONTROLLABLE")
+                wanted = f"an event of kind {kind}"
+            if not ok:
+                assert self.site is not None
+                if full in self.propositions:
+                    got = "a proposition"
+                elif full in self.events:
+                    got = f"an event of kind {_kind(self.events[full])}"
+                else:
+                    got = "not declared"
+                raise FormatError(
+                    f"instance {self.site.name!r}: parameter {name!r} of module "
+                    f"{self.site.module!r} is {wanted}, but {full!r} is {got}",
+                    self.site.where,
+                    self.site.line,
+                )
+        self.names[name] = list(bound)
 
     def read_aliases(self, node: XmlNode) -> None:
         for alias in node.parts():
@@ -334,7 +516,7 @@ class ModuleReader:
             bodies = [p for p in alias.parts() if p.tag == "EventListExpression"]
             if not name or len(bodies) != 1:
                 raise self.err("<EventAlias> needs a Name and an <EventListExpression>", alias)
-            if name in self.aliases or name in self.events or name in self.propositions:
+            if name in self.aliases or name in self.names or name == ACCEPTING:
                 raise self.err(f"event alias {name!r} clashes with an earlier name", alias)
             items = [
                 c for p in bodies[0].parts() for c in (p.parts() if p.tag == "EventList" else [p])
@@ -343,10 +525,22 @@ class ModuleReader:
                 n for n, _ in self.labels(items, self.constants, f"alias {name!r}")
             ]
 
+    def event_names(self, name: str) -> list[str]:
+        """The global events (or propositions) a label ``name`` of this module means."""
+        if name in self.aliases:
+            return self.aliases[name]
+        if name in self.names:
+            return self.names[name]
+        if name == ACCEPTING:
+            return [name]
+        # undeclared: reported where it is used, under the name it would have
+        return [self.prefix + name]
+
     def labels(
         self, items: list[XmlNode], scope: dict[str, Value], context: str
     ) -> list[tuple[str, XmlNode]]:
-        """Event (and proposition) names of a label list, aliases and foreach expanded."""
+        """Event (and proposition) names of a label list, global (an instance's own
+        events prefixed, its parameters bound), aliases and foreach expanded."""
         out: list[tuple[str, XmlNode]] = []
         for item in items:
             if item.tag in _FOREACH:
@@ -361,10 +555,7 @@ class ModuleReader:
                 name = identifier_name(ident, self.lookup_in(scope))
             except ExprError as e:
                 raise self.err(f"{context}: {e.message}", e.line) from None
-            if name in self.aliases:
-                out += [(n, item) for n in self.aliases[name]]
-            else:
-                out.append((name, item))
+            out += [(n, item) for n in self.event_names(name)]
             # a label list names each event at most once: nested foreach blocks or
             # aliases doubling each other stop here, not after billions of labels
             self.limits.check("events", len(out), self.where, item.line)
@@ -373,273 +564,27 @@ class ModuleReader:
     # --- components ---------------------------------------------------------------
 
     def read_component_list(self, items: list[XmlNode], scope: dict[str, Value]) -> None:
+        from .wmod_graph import read_component, read_variable
+        from .wmod_instance import read_instance
+
         for comp in items:
             if comp.tag == "SimpleComponent":
-                self.read_component(comp, scope)
+                read_component(self, comp, scope)
             elif comp.tag == "VariableComponent":
-                self.read_variable(comp, scope)
+                read_variable(self, comp, scope)
+            elif comp.tag == "InstanceComponent":
+                read_instance(self, comp, scope)
             elif comp.tag in _FOREACH:
                 for inner, body in self.foreach(comp, scope):
                     self.read_component_list(body, inner)
             else:
                 raise self.unsupported(comp, "<ComponentList>")
 
-    def read_variable(self, node: XmlNode, scope: dict[str, Value]) -> None:
-        name = self.name_of(node, scope, "variable")
-        if name in self.variables or name in self.events or name in self.constants:
-            raise self.err(f"variable {name!r} clashes with an earlier name", node)
-        ranges = [c.parts() for c in node.parts() if c.tag == "VariableRange"]
-        if len(ranges) != 1 or len(ranges[0]) != 1:
-            raise self.err(f"variable {name!r} needs one <VariableRange>", node)
-        if name in self.atoms:
-            raise self.err(f"variable {name!r} clashes with an earlier name", node)
-        values = self.span(ranges[0][0], scope, f"the range of variable {name!r}")
-        # every value is evaluated (initial predicate, domain): 30 variables of
-        # 0..999999 are counted together, not read one million at a time
-        self.variable_values += len(values)
-        self.limits.check("states", self.variable_values, self.where, node.line)
-        for atom in values:
-            if isinstance(atom, str):
-                # an atom named like a constant, index, variable or event would be read
-                # as that name in guards: a silently different model
-                if atom in scope or atom in self.variables or atom == name:
-                    raise self.err(
-                        f"variable {name!r}: enumeration atom {atom!r} is also the name of "
-                        "a constant, foreach index or variable",
-                        node,
-                    )
-                self.atoms.setdefault(atom, name)
-        initial: Expr | None = None
-        marking: Expr | None = None
-        for part in node.parts():
-            if part.tag == "VariableInitial":
-                body = part.parts()
-                if len(body) != 1:
-                    raise self.err(
-                        f"variable {name!r}: <VariableInitial> needs one predicate", part
-                    )
-                initial = self.expr(body[0])
-            elif part.tag == "VariableMarking":
-                body = part.parts()
-                if len(body) != 2 or body[0].tag != "SimpleIdentifier":
-                    raise self.err(
-                        f"variable {name!r}: <VariableMarking> needs a proposition and a predicate",
-                        part,
-                    )
-                if body[0].attrs.get("Name") == ACCEPTING:
-                    pred = self.expr(body[1])
-                    marking = pred if marking is None else Binary("|", marking, pred, part.line)
-            elif part.tag not in ("VariableRange", "SimpleIdentifier", "IndexedIdentifier"):
-                raise self.unsupported(part, f"variable {name!r}")
-        self.variables[name] = Variable(name, node.line, values, initial, marking, dict(scope))
 
-    def read_component(self, comp: XmlNode, scope: dict[str, Value]) -> None:
-        cname = self.name_of(comp, scope, "component")
-        kind = comp.attrs.get("Kind", "")
-        if kind not in COMPONENT_KINDS:
-            raise self.err(
-                f"component {cname!r}: Kind must be one of "
-                f"{', '.join(COMPONENT_KINDS)}, not {kind!r}",
-                comp,
-            )
-        graphs = [c for c in comp.parts() if c.tag == "Graph"]
-        others = [
-            c
-            for c in comp.parts()
-            if c.tag not in ("Graph", "SimpleIdentifier", "IndexedIdentifier")
-        ]
-        if others:
-            raise self.unsupported(others[0], f"component {cname!r}")
-        if len(graphs) != 1:
-            raise self.err(f"component {cname!r} needs exactly one <Graph>", comp)
-        c = Component(cname, kind, comp.line, scope)
-        ctx = f"component {cname!r}"
-        for part in graphs[0].parts():
-            if part.tag == "LabelBlock":  # blocked events
-                for name, ident in self.labels(part.parts(), scope, f"{ctx} blocked events"):
-                    if name == ACCEPTING:
-                        c.accepting_in_alphabet = True
-                    elif name not in self.propositions:
-                        self.use_event(c, name, ident, "its blocked-events block")
-            elif part.tag == "NodeList":
-                self.read_nodes(c, part)
-            elif part.tag == "EdgeList":
-                for edge in part.parts():
-                    self.read_edge(c, edge)
-            else:
-                raise self.unsupported(part, f"{ctx} <Graph>")
-        if not c.nodes:
-            pass
-        elif not c.initial:
-            raise self.err(f'{ctx}: no initial state (no node has Initial="true")', graphs[0])
-        if len(c.initial) > 1:
-            raise self.err(
-                f"{ctx}: {len(c.initial)} initial states "
-                f"({', '.join(repr(s) for s, _ in c.initial)}); a swarmdes Automaton "
-                "has exactly one",
-                c.initial[1][1],
-            )
-        self.components.append(c)
+def _kind(event: Event) -> str:
+    return "CONTROLLABLE" if event.controllable else "UNCONTROLLABLE"
 
-    def use_event(self, c: Component, name: str, node: XmlNode, where: str) -> None:
-        if name in self.propositions or name == ACCEPTING:
-            raise self.err(f"component {c.name!r}: proposition {name!r} cannot label {where}", node)
-        if name not in self.events:
-            raise self.err(
-                f"component {c.name!r}: unknown event {name!r} on {where} "
-                "(not declared in <EventDeclList>)",
-                node,
-            )
-        c.alphabet.add(name)
 
-    def read_nodes(self, c: Component, part: XmlNode) -> None:
-        ctx = f"component {c.name!r}"
-        for node in part.parts():
-            if node.tag != "SimpleNode":
-                raise self.unsupported(node, f"{ctx} <NodeList>")
-            sname = node.attrs.get("Name")
-            if not sname:
-                raise self.err(f"{ctx}: <SimpleNode> without a Name", node)
-            if sname in c.node_line:
-                raise self.err(
-                    f"{ctx}: state {sname!r} is listed twice (first at line {c.node_line[sname]})",
-                    node,
-                )
-            c.node_line[sname] = node.line
-            c.nodes.append(sname)
-            init_text = node.attrs.get("Initial", "false")
-            if init_text not in ("true", "false", "1", "0"):
-                raise self.err(f"{ctx}: state {sname!r}: Initial must be true or false", node)
-            if init_text in ("true", "1"):
-                c.initial.append((sname, node.line))
-            for child in node.parts():
-                if child.tag != "EventList":
-                    raise self.unsupported(child, f"{ctx} node {sname!r}")
-                for prop, ident in self.labels(child.parts(), c.scope, f"{ctx} node {sname!r}"):
-                    if prop == ACCEPTING:
-                        c.accepting_in_alphabet = True
-                        c.marked.add(sname)
-                    elif prop not in self.propositions:
-                        raise self.err(
-                            f"{ctx}: state {sname!r} carries {prop!r}, which is not a "
-                            "declared proposition",
-                            ident,
-                        )
-
-    def read_edge(self, c: Component, edge: XmlNode) -> None:
-        ctx = f"component {c.name!r}"
-        if edge.tag != "Edge":
-            raise self.unsupported(edge, f"{ctx} <EdgeList>")
-        src, dst = edge.attrs.get("Source"), edge.attrs.get("Target")
-        for end_name, end in (("Source", src), ("Target", dst)):
-            if end is None:
-                raise self.err(f"{ctx}: <Edge> without {end_name}", edge)
-            if end not in c.node_line:
-                raise self.err(f"{ctx}: edge {end_name} {end!r} is not a node", edge)
-        assert src is not None and dst is not None
-        e = Edge(src, dst, [], [], [], edge.line)
-        for child in edge.parts():
-            if child.tag == "LabelBlock":
-                e.events += self.labels(child.parts(), c.scope, f"{ctx} edge {src}->{dst}")
-            elif child.tag == "GuardActionBlock":
-                c.extended = True
-                self.read_guard_actions(c, e, child)
-            else:
-                raise self.unsupported(child, f"{ctx} edge {src}->{dst}")
-        if not e.events:
-            raise self.err(f"{ctx}: edge {src}->{dst} has no event", edge)
-        for ev, ident in e.events:
-            self.use_event(c, ev, ident, f"edge {src}->{dst}")
-        c.edges.append(e)
-
-    def read_guard_actions(self, c: Component, e: Edge, block: XmlNode) -> None:
-        ctx = f"component {c.name!r} edge {e.src}->{e.dst}"
-        assigned: set[str] = set()
-        for part in block.parts():
-            if part.tag == "Guards":
-                for g in part.parts():
-                    e.guards.append(self.expr(g))
-            elif part.tag == "Actions":
-                for a in part.parts():
-                    action = self.expr(a)
-                    if not (
-                        isinstance(action, Binary)
-                        and action.op in ASSIGNMENTS
-                        and isinstance(action.left, Ident)
-                    ):
-                        raise self.err(
-                            f"{ctx}: an action must be an assignment (x = e, x += e, x -= e)",
-                            a,
-                        )
-                    try:
-                        var = identifier_name(action.left, self.lookup_in(c.scope))
-                    except ExprError as err:
-                        raise self.err(err.message, err.line) from None
-                    if var in assigned:
-                        raise self.err(f"{ctx}: variable {var!r} is assigned twice", a)
-                    assigned.add(var)
-                    e.actions.append((var, action.op, action.right, a.line))
-            else:
-                raise self.unsupported(part, ctx)
-
-    # --- plain components ----------------------------------------------------------
-
-    def plain_automaton(self, c: Component) -> Automaton:
-        """A component without variables, guards or actions, node for node."""
-        ctx = f"component {c.name!r}"
-        transitions: list[tuple[str, str, str]] = []
-        delta: dict[tuple[str, str], tuple[str, int]] = {}
-        for e in c.edges:
-            for ev, ident in e.events:
-                prior = delta.get((e.src, ev))
-                if prior is not None:
-                    if prior[0] == e.dst:
-                        raise self.err(
-                            f"{ctx}: transition ({e.src}, {ev}, {e.dst}) is listed twice", ident
-                        )
-                    raise self.err(
-                        f"{ctx}: nondeterministic: state {e.src!r} has two transitions "
-                        f"on {ev!r} (to {prior[0]!r} at line {prior[1]} and to {e.dst!r})",
-                        ident,
-                    )
-                delta[(e.src, ev)] = (e.dst, ident.line)
-                transitions.append((e.src, ev, e.dst))
-        marked = c.marked if c.accepting_in_alphabet else set(c.nodes)
-        events = sorted((self.events[n] for n in c.alphabet), key=lambda ev: self.order[ev.name])
-        init: State | None = c.initial[0][0] if c.initial else None
-        try:
-            return Automaton(
-                c.name, tuple(c.nodes), tuple(events), tuple(transitions), init, frozenset(marked)
-            )
-        except ModelError as err:  # defensive
-            raise self.err(str(err), c.line) from None
-
-    def variables_used(self, c: Component) -> list[str]:
-        """The variables ``c`` reads or writes, in order of first use."""
-        seen: dict[str, None] = {}
-
-        def walk(expr: Expr) -> None:
-            if isinstance(expr, Ident):
-                for index in expr.indices:
-                    walk(index)
-                try:
-                    name = identifier_name(expr, self.lookup_in(c.scope))
-                except ExprError:
-                    return  # reported when compiled
-                if name in self.variables and name not in c.scope:
-                    seen.setdefault(name)
-            elif isinstance(expr, Unary):
-                walk(expr.arg)
-            elif isinstance(expr, Binary):
-                walk(expr.left)
-                walk(expr.right)
-
-        for e in c.edges:
-            for g in e.guards:
-                walk(g)
-            for var, _, rhs, line in e.actions:
-                if var not in self.variables:
-                    raise self.err(f"component {c.name!r}: {var!r} is not a variable", line)
-                seen.setdefault(var)
-                walk(rhs)
-        return list(seen)
+def _place(where: str | None, line: int, here: str | None) -> str:
+    """``line 12`` in the same file, ``f.wmod:12`` in another."""
+    return f"line {line}" if where == here else f"{where}:{line}"
