@@ -36,24 +36,34 @@ class SeparationMonitor:
             [spec.separation_horizontal_m, spec.separation_horizontal_m, spec.separation_vertical_m]
         )
         self._breached: set[tuple[int, int]] = set()
-        n = spec.drones
-        self._upper = np.triu(np.ones((n, n), dtype=bool), 1)
+        # The pairs i < j as index arrays: one row per pair rather than the full N x N
+        # matrices (a 240 Hz run checks at every sensing instant).
+        self._i, self._j = np.triu_indices(spec.drones, 1)
 
     def check(self, t: float, pos: Any) -> None:
-        diff = pos[:, None, :] - pos[None, :, :]
-        dist = np.sqrt((diff**2).sum(axis=2))
-        ratio = np.sqrt(((diff / self._scale) ** 2).sum(axis=2))
         if len(pos) < 2:
             return
-        self.min_distance = min(self.min_distance, float(dist[self._upper].min()))
-        self.min_ratio = min(self.min_ratio, float(ratio[self._upper].min()))
-        inside = (ratio < 1.0) & self._upper
-        now = {(int(i), int(j)) for i, j in zip(*np.nonzero(inside), strict=True)}
+        diff = pos[self._i] - pos[self._j]
+        dist2 = (diff**2).sum(axis=1)
+        ratio2 = ((diff / self._scale) ** 2).sum(axis=1)
+        # sqrt is monotonic and correctly rounded: sqrt of the least square is the least
+        # of the square roots.
+        self.min_distance = min(self.min_distance, math.sqrt(float(dist2.min())))
+        least = float(ratio2.min())
+        self.min_ratio = min(self.min_ratio, math.sqrt(least))
+        if least >= 1.0 and not self._breached:
+            return  # no pair inside, none was: nothing to record or forget
+        # (the ratio itself against 1, as a pair whose square lies 1 ulp under 1 has
+        # the ratio 1.0 and is not inside)
+        inside = np.flatnonzero(np.sqrt(ratio2) < 1.0)
+        now = {(int(self._i[k]), int(self._j[k])) for k in inside}
         for i, j in sorted(now - self._breached):
+            k = int(np.flatnonzero((self._i == i) & (self._j == j))[0])
             self.run.violation(
                 t,
                 i,
                 "separation",
-                f"drones {i} and {j} at {dist[i, j]:.3f} m (ellipsoid ratio {ratio[i, j]:.3f})",
+                f"drones {i} and {j} at {math.sqrt(float(dist2[k])):.3f} m "
+                f"(ellipsoid ratio {math.sqrt(float(ratio2[k])):.3f})",
             )
         self._breached = now
