@@ -10,7 +10,7 @@ so that a drone hovering on a border does not chatter.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..mission.compass import DIRECTION_VECTORS, DIRECTIONS, SUBZONE_QUADRANTS
 from ..mission.grid import MapSpec
@@ -27,6 +27,14 @@ class Geometry:
     map: MapSpec
     zone_size: float
     altitude: float
+    # Every zone's centre, computed once: sensing asks for them thousands of times a run.
+    _centres: dict[int, tuple[float, float]] = field(
+        init=False, repr=False, compare=False, default_factory=dict
+    )
+
+    def __post_init__(self) -> None:
+        for zone in self.map.zones:
+            self._centres[zone] = self._centre(zone)
 
     @property
     def width(self) -> float:
@@ -37,6 +45,14 @@ class Geometry:
         return self.map.rows * self.zone_size
 
     def centre(self, zone: int) -> tuple[float, float]:
+        """The centre of ``zone``; a number that is no zone of the map is a ModelError."""
+        if type(zone) is int:  # not a bool: True would find zone 1
+            known = self._centres.get(zone)
+            if known is not None:
+                return known
+        return self._centre(zone)
+
+    def _centre(self, zone: int) -> tuple[float, float]:
         row, col = self.map.cell(zone)
         s = self.zone_size
         return (col + 0.5) * s, (self.map.rows - row - 0.5) * s
