@@ -438,7 +438,9 @@ def test_result_is_lazy_and_serialisable() -> None:
         "controllable": True,
         "nonblocking": True,
     }
-    assert d["product_states"] == 108 and d["seconds"] >= 0
+    # 108 product states are reachable; 63 are found when the 15 bad ones are not
+    # expanded (counted independently in test_pruned_product_size_and_same_supervisor)
+    assert d["product_states"] == 63 and d["seconds"] >= 0
     json.dumps(d)  # plain data
     assert sup.name == "fl" and isinstance(sup.initial, tuple) and len(sup.initial[0]) == 3
 
@@ -517,7 +519,8 @@ def test_cli_bench_synthesis_small(capsys: pytest.CaptureFixture[str]) -> None:
         if line.split()[:1] and (line.split()[0] in names or line.startswith("factory_line"))
     }
     assert set(rows) == {"agv", "swarm_aggregation", "swarm_clustering"}  # family skipped
-    assert rows["agv"][1:4] == ["22784", "4406", "11338"]
+    # 22,784 reachable product states, 16,612 without expanding the bad ones
+    assert rows["agv"][1:4] == ["16612", "4406", "11338"]
     assert "MISMATCH" not in out and "failed" not in out
     assert main(["bench", "synthesis", "--max-states", "-1"]) == 2
 

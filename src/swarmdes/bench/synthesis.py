@@ -15,7 +15,10 @@ swarmdes.bench.synthesis --worker SIDE MODEL``) so that its peak resident memory
 state set:
 
 - ours: ``synthesize`` (tables from automata, product, fixpoint); the ``Automaton``
-  object of the supervisor is built lazily and timed separately ("+build");
+  object of the supervisor is built lazily and timed separately ("+build"). The
+  "product" column is the part of the reachable product it explored: it does not
+  expand bad states (an uncontrollable plant event the spec forbids), which the
+  supervisor never keeps;
 - libFAUDES: ``Parallel`` of the plants, ``Parallel`` of the specs, ``InvProject``
   and ``SupCon`` (conversion of our automata to libFAUDES generators not timed);
   its ``SupCon`` call alone is also reported.
@@ -225,8 +228,12 @@ def run_synthesis_benchmark(
             "Parallel + InvProject + SupCon (SupCon alone in brackets);"
         )
         print(
-            "  ratio = ours / libFAUDES; MB = peak RSS of the child process (interpreter "
-            "included; ours: before building, baseline after loading the model in brackets)."
+            "  product = product states ours explored (bad states are not expanded); "
+            "ratio = ours / libFAUDES;"
+        )
+        print(
+            "  MB = peak RSS of the child process (interpreter included; ours: before "
+            "building, baseline after loading the model in brackets)."
         )
         head = (
             f"{'model':<22}{'product':>10}{'sup states':>11}{'sup trans':>11}"

@@ -8,7 +8,8 @@ Sec. 3.4.5). It is computed, like libFAUDES's ``SupCon``, on the reachable produ
 ``G x E'``: states where the plant enables an uncontrollable event the spec forbids are
 removed, together with every state that reaches them by uncontrollable events and every
 state that can no longer reach a marked state, until nothing changes; the accessible
-remainder is the supervisor. Its states are ``(plant_state, spec_state)`` pairs.
+remainder is the supervisor. Its states are ``(plant_state, spec_state)`` pairs. The
+removed bad states are not expanded, which leaves the supervisor unchanged.
 
 Controllability of the plant's events decides: the spec's own event attributes are
 ignored (libFAUDES likewise takes them from the plant ``System``). Two implementations
@@ -48,9 +49,12 @@ __all__ = [
     "METHODS",
 ]
 
-#: ``auto`` picks ``numpy`` for products estimated above :data:`AUTO_NUMPY_STATES`.
+#: ``auto`` picks ``numpy`` when the product of the component sizes (an upper bound
+#: on the product's states) is at least :data:`AUTO_NUMPY_STATES`, else ``python``.
 METHODS = ("auto", "numpy", "python")
-AUTO_NUMPY_STATES = 10_000
+#: Measured on the benchmark models (docs/limits.md): the pure-Python path is faster up
+#: to about 3,000 explored states, and the bound overstates those 5 to 700 times.
+AUTO_NUMPY_STATES = 20_000
 
 
 # ---------------------------------------------------------------------------------
@@ -187,7 +191,10 @@ class SynthesisResult:
     only built on first access to :attr:`supervisor` and that time is recorded in
     ``timings["build"]``. ``controllable``/``nonblocking`` are ``None`` unless the
     problem asked to verify. ``product_states``/``product_transitions`` describe the
-    reachable ``plant x spec`` product the fixpoint ran on.
+    part of the reachable ``plant x spec`` product the fixpoint ran on: the
+    exploration does not expand *bad* states (where the plant enables an
+    uncontrollable event the spec forbids), so what lies only behind them is not
+    counted (the supervisor is the same; :mod:`swarmdes.des._flat` says why).
     """
 
     name: str

@@ -14,11 +14,13 @@ breadth-first level is one array of codes, its successors are computed per event
 vectorised gathers, and new codes are found in a code->number index: a dense table
 for small code spaces, else a vectorised open-addressing hash table. States are
 numbered in breadth-first order as they are found, so no final renumbering pass is
-needed.
+needed. Runs of small consecutive components (within the plant, within the spec) are
+merged into one table first: a level's cost grows with the number of tables.
 
 Synthesis is the standard fixpoint of Wonham & Ramadge (1987) on the product
 ``plant x spec``: a state is *bad* if the plant enables an uncontrollable event there
-that the spec disables; bad states are closed backwards over uncontrollable
+that the spec disables, and it is not expanded (the supervisor never keeps it, nor
+needs what lies only behind it); bad states are closed backwards over uncontrollable
 transitions, then states that cannot reach a marked state without passing a bad state
 are added, until nothing changes; the accessible part of what remains is the
 supervisor. Graphs are CSR arrays built by sorting packed int64 keys (NumPy's sort of

@@ -68,7 +68,10 @@ class ProductArrays:
     States are numbered ``0 .. n-1`` (``initial`` is one of them); ``codes[i]`` is
     the mixed-radix code of state ``i``; transitions are ``(src[j], evt[j], dst[j])``.
     ``bad[i]`` holds when a plant-enabled uncontrollable event is disabled by a spec
-    component in state ``i`` (only computed when a plant/spec split was given).
+    component in state ``i`` (only computed when a plant/spec split was given); a
+    bad state has no outgoing transitions when the exploration stopped at bad states.
+    ``tables`` may be fewer than the components: runs of components merged into one
+    table each, whose ``labels`` give the original component states.
     """
 
     num_events: int

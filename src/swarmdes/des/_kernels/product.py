@@ -1,4 +1,10 @@
-"""The reachable synchronous product on arrays, level by level (mixed-radix codes)."""
+"""The reachable synchronous product on arrays, level by level (mixed-radix codes).
+
+A level costs a few NumPy calls per component table whatever its width, so on the
+narrow levels of a small product that fixed cost dominates: small consecutive
+components are therefore merged into one table first, and bad states (see
+:func:`explore_product`) are not expanded.
+"""
 
 from __future__ import annotations
 
@@ -15,6 +21,9 @@ DENSE_LIMIT = 1 << 22
 #: Levels with at most this many (state, component, event) triples are expanded with
 #: whole-alphabet matrices; larger ones event by event.
 MATRIX_LIMIT = 1 << 18
+#: Consecutive components are merged into one table while the merged table has at
+#: most this many (state, event) entries.
+MERGE_LIMIT = 1 << 16
 #: Codes must stay below this bound; larger spaces are compacted group by group.
 _CODE_LIMIT = 1 << 62
 
@@ -35,6 +44,71 @@ def _tables(components: Sequence[KernelComponent]) -> list[Table]:
             )
         )
     return out
+
+
+def _merged(group: Sequence[Table]) -> Table:
+    """The full Cartesian product of consecutive ``group`` as one table.
+
+    Its state ``i`` is the mixed-radix code of the members' states (last member least
+    significant, as in :func:`explore_product`), so a product code over the merged
+    tables equals the code over the original ones and states are numbered alike.
+    """
+    import numpy as np
+
+    if len(group) == 1:
+        return group[0]
+    sizes = [t.n for t in group]
+    total = _space(group)
+    here = np.arange(total, dtype=np.int64)
+    local: list[IntArray] = []
+    w = total
+    for n in sizes:
+        w //= n
+        local.append((here // w) % n)
+    wts = [total // _space(group[: k + 1]) for k in range(len(group))]
+    marked = np.ones(total, dtype=bool)
+    for t, s in zip(group, local, strict=True):
+        marked &= t.marked[s]
+    cols: dict[int, IntArray] = {}
+    for e in sorted({e for t in group for e in t.cols}):
+        code = here.copy()
+        ok = np.ones(total, dtype=bool)
+        for t, s, wk in zip(group, local, wts, strict=True):
+            col = t.cols.get(e)
+            if col is None:
+                continue
+            tgt = col[s]
+            ok &= tgt >= 0
+            code += (tgt - s) * wk
+        cols[e] = np.where(ok, code, -1)
+    initial = sum(t.initial * wk for t, wk in zip(group, wts, strict=True))
+    labels = np.concatenate([t.labels[s] for t, s in zip(group, local, strict=True)], axis=1)
+    return Table(total, int(initial), marked, cols, labels)
+
+
+def _grouped(tables: list[Table], n_plant: int, num_events: int) -> tuple[list[Table], int]:
+    """Runs of consecutive small tables (within the plant, within the spec) merged.
+
+    Every level costs a few NumPy calls per table; with fewer, larger tables a
+    narrow level is cheaper. A run grows while its Cartesian size times the number of
+    events stays within :data:`MERGE_LIMIT`.
+    """
+    if any(t.n == 0 for t in tables):
+        return tables, n_plant
+    out: list[Table] = []
+    n_out_plant = 0
+    for lo, hi in ((0, n_plant), (n_plant, len(tables))):
+        run: list[Table] = []
+        for t in tables[lo:hi]:
+            if run and _space(run) * t.n * max(num_events, 1) > MERGE_LIMIT:
+                out.append(_merged(run))
+                run = []
+            run.append(t)
+        if run:
+            out.append(_merged(run))
+        if lo == 0:
+            n_out_plant = len(out)
+    return out, n_out_plant
 
 
 def _space(tables: Sequence[Table]) -> int:
@@ -73,15 +147,22 @@ def explore_product(
     n_plant: int,
     uncontrollable: Sequence[bool] | None = None,
     mode: str = "auto",
+    stop_at_bad: bool = True,
+    merge: bool = True,
 ) -> ProductArrays:
     """Breadth-first reachable product of ``components``.
 
     The first ``n_plant`` components are the plant, the rest the specification.
-    With ``uncontrollable`` (one flag per event) the ``bad`` mask is computed. States
-    are numbered in breadth-first order, level by level, codes ascending within a
-    level (the initial state is 0). ``mode`` chooses the code->number index:
-    ``"dense"``, ``"hash"`` or ``"auto"`` (dense when the code space is at most
-    :data:`DENSE_LIMIT`).
+    With ``uncontrollable`` (one flag per event) the ``bad`` mask is computed, and
+    with ``stop_at_bad`` bad states are not expanded: they get no outgoing
+    transitions, and states reachable only through them are not found. Synthesis
+    removes bad states anyway, and its result is the same on the pruned product (see
+    :mod:`swarmdes.des._flat`). States are numbered in breadth-first order, level by
+    level, codes ascending within a level (the initial state is 0). ``mode`` chooses
+    the code->number index: ``"dense"``, ``"hash"`` or ``"auto"`` (dense when the
+    code space is at most :data:`DENSE_LIMIT`). With ``merge``, runs of small
+    consecutive components are first merged into one table each (:func:`_grouped`);
+    codes and numbering do not change.
     """
     import numpy as np
 
@@ -98,6 +179,8 @@ def explore_product(
         if _space(tables) >= _CODE_LIMIT:  # pragma: no cover - needs > 2^31 states each
             raise MemoryError("product code space exceeds 2^62 even after compaction")
 
+    if merge:
+        tables, n_plant = _grouped(tables, n_plant, num_events)
     radix = np.array([t.n for t in tables], dtype=np.int64)
     weights = np.ones(len(tables), dtype=np.int64)
     for k in range(len(tables) - 2, -1, -1):
@@ -181,6 +264,8 @@ def explore_product(
                     badrow = (ok_p & ~ok)[:, unc_arr].any(axis=1)
                     if badrow.any():
                         bad_parts.append(np.flatnonzero(badrow) + start)
+                        if stop_at_bad:
+                            ok[badrow] = False
             rows, cols = np.nonzero(ok)
             src_parts.append((rows + start).astype(src_dtype))
             evt_parts.append(cols.astype(evt_dtype))
@@ -201,6 +286,7 @@ def explore_product(
                 bad_parts,
                 src_dtype,
                 evt_dtype,
+                stop_at_bad,
             )
         cand = np.concatenate(cand_parts) if cand_parts else empty_i
         del cand_parts
@@ -254,11 +340,14 @@ def _per_event(
     bad_parts: list[IntArray],
     src_dtype: Any,
     evt_dtype: Any,
+    stop_at_bad: bool,
 ) -> None:
     """Successors of a large level, one event at a time over the components using it."""
     import numpy as np
 
     f = frontier.size
+    found: list[tuple[int, IntArray, IntArray]] = []
+    level_bad: BoolArray | None = None
     for e, us in enumerate(users):
         if not us:
             continue
@@ -284,12 +373,24 @@ def _per_event(
                 break
         assert pos is not None and delta is not None
         if plant_pos is not None and plant_pos.size != pos.size:
+            if level_bad is None:
+                level_bad = np.zeros(f, dtype=bool)
             mark = np.zeros(f, dtype=bool)
             mark[plant_pos] = True
             mark[pos] = False
-            bad_parts.append(np.flatnonzero(mark) + start)
-        if pos.size == 0:
-            continue
+            level_bad |= mark
+        if pos.size:
+            found.append((e, pos, delta))
+    if level_bad is not None:
+        bad_parts.append(np.flatnonzero(level_bad) + start)
+        if not stop_at_bad:
+            level_bad = None
+    for e, pos, delta in found:
+        if level_bad is not None:
+            ok = ~level_bad[pos]
+            pos, delta = pos[ok], delta[ok]
+            if pos.size == 0:
+                continue
         src_parts.append((pos + start).astype(src_dtype))
         evt_parts.append(np.full(pos.size, e, dtype=evt_dtype))
         cand_parts.append(frontier[pos] + delta)
