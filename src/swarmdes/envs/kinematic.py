@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import random
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import lru_cache
 from numbers import Real
 from typing import Any
@@ -79,20 +78,6 @@ def flight_settings() -> ScenarioSpec:
 
 
 Vec3 = tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class _Geometry(Geometry):
-    """The simulation's geometry with each zone centre computed once (the sensing calls
-    it four times a tick; the formula stays :meth:`Geometry.centre`'s)."""
-
-    def __post_init__(self) -> None:
-        centres = {z: Geometry.centre(self, z) for z in self.map.zones}
-        object.__setattr__(self, "_centres", centres)
-
-    def centre(self, zone: int) -> tuple[float, float]:
-        c: tuple[float, float] = self._centres[zone]  # type: ignore[attr-defined]
-        return c
 
 
 def continuous_bounds(spec: MapSpec) -> tuple[Vec3, Vec3, Vec3]:
@@ -152,7 +137,7 @@ class KinematicWorld(RecoveryWorld):
         dt = _flight_step(flight_dt)
         fs = flight_settings()
         self.settings = fs
-        self.geo = _Geometry(spec, fs.zone_size_m, fs.altitude_m)
+        self.geo = Geometry(spec, fs.zone_size_m, fs.altitude_m)
         self.dt = dt
         self.backend = make_backend(
             "kinematic",
