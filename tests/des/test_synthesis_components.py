@@ -222,3 +222,28 @@ def test_auto_picks_numpy_from_the_bound_on() -> None:
     assert synthesize(SynthesisProblem(tuple(plants), tuple(specs), verify=False)).method == (
         "numpy"
     )
+
+
+def _rechecked(a: Automaton) -> Automaton:
+    """``a`` rebuilt by the checked constructor (every transition validated)."""
+    return Automaton(a.name, a.states, a.events, a.transitions, a.initial, a.marked)
+
+
+@SETTINGS
+@given(components())
+def test_supervisors_built_without_checks_equal_the_checked_construction(
+    parts: tuple[list[Automaton], list[Automaton]],
+) -> None:
+    # Automaton._from_indexed skips __post_init__'s checks for the synthesis output;
+    # the supervisor it gives must be the automaton the checked constructor gives.
+    plants, specs = parts
+    for method in ("python", "numpy"):
+        sup = supcon_many(plants, specs, method=method)
+        ref = _rechecked(sup)
+        assert sup.states == ref.states and sup.transitions == ref.transitions
+        assert sup.initial == ref.initial and sup.marked == ref.marked
+        assert sup.events == ref.events
+        assert {s: dict(r) for s, r in sup.delta.items()} == {
+            s: dict(r) for s, r in ref.delta.items()
+        }
+        assert [sup.event(e.name) for e in sup.events] == list(sup.events)

@@ -19,11 +19,14 @@ state set:
   "product" column is the part of the reachable product it explored: it does not
   expand bad states (an uncontrollable plant event the spec forbids), which the
   supervisor never keeps;
+- the goal's ratio is (synthesis + build) / libFAUDES: a caller of ``supcon`` waits
+  for the supervisor object, as libFAUDES's caller waits for its generator;
 - libFAUDES: ``Parallel`` of the plants, ``Parallel`` of the specs, ``InvProject``
   and ``SupCon`` (conversion of our automata to libFAUDES generators not timed);
   its ``SupCon`` call alone is also reported.
 
-Small cases keep the best of up to nine runs (three above 0.1 s, one above 1 s).
+Small cases keep the best of up to nine runs (three above 0.1 s, one above 1 s), the
+build's best separately.
 Run: ``swarmdes bench synthesis [--max-states N]`` or
 ``python -m swarmdes.bench.synthesis [--max-states N] [--json]``.
 """
@@ -125,20 +128,22 @@ def _worker(side: str, name: str) -> dict[str, Any]:
     if side == "ours":
         from ..des.synthesis import SynthesisProblem, synthesize
 
-        runs = []
-        res = None
-        for _ in range(SMALL_RUNS):
+        runs: list[float] = []
+        builds: list[float] = []
+        peak_synth = 0.0
+        for attempt in range(SMALL_RUNS):
             res = synthesize(SynthesisProblem(tuple(plants), tuple(specs), name=name, verify=False))
+            if attempt == 0:
+                peak_synth = _peak_mb()  # before the supervisor object exists
+            t0 = time.perf_counter()
+            sup = res.supervisor
+            builds.append(time.perf_counter() - t0)
             runs.append(res.seconds)
-            if res.seconds > 1.0 or (res.seconds > 0.1 and len(runs) >= 3):
+            whole = res.seconds + builds[-1]
+            if whole > 1.0 or (whole > 0.1 and len(runs) >= 3) or len(runs) == SMALL_RUNS:
                 break
-            if len(runs) < SMALL_RUNS:
-                del res
-        assert res is not None
-        peak_synth = _peak_mb()
-        t0 = time.perf_counter()
-        sup = res.supervisor
-        build = time.perf_counter() - t0
+            del res, sup
+        build = min(builds)
         assert sup.num_states == res.states
         return {
             "side": side,
@@ -229,7 +234,7 @@ def run_synthesis_benchmark(
         )
         print(
             "  product = product states ours explored (bad states are not expanded); "
-            "ratio = ours / libFAUDES;"
+            "ratio = (ours + build) / libFAUDES (the supervisor object included);"
         )
         print(
             "  MB = peak RSS of the child process (interpreter included; ours: before "
@@ -256,7 +261,11 @@ def run_synthesis_benchmark(
         )
         row: dict[str, Any] = {"model": name, "ours": ours, "libfaudes": ref}
         if "error" not in ours and "error" not in ref:
-            row["ratio"] = ours["seconds"] / max(ref["seconds"], 1e-9)
+            # What a caller of supcon waits for: the synthesis and the supervisor
+            # Automaton, against libFAUDES's supervisor generator.
+            whole = ours["seconds"] + ours["build_seconds"]
+            row["ratio"] = whole / max(ref["seconds"], 1e-9)
+            row["ratio_without_build"] = ours["seconds"] / max(ref["seconds"], 1e-9)
             row["same_size"] = (ours["states"], ours["transitions"]) == (
                 ref["states"],
                 ref["transitions"],

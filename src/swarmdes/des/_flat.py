@@ -170,21 +170,18 @@ def flat_supcon(
             sp = x[n_plants:] if tupled[1] else x[n_plants]
             return (p, sp)
 
-        labels = {s: label(order[s]) for s in keep}
-        labelled = tuple(
-            (labels[s], tr_ev[t], labels[tr_dst[t]])
+        # Kept states in order, numbered 0.. (the initial one first), and their arcs:
+        # valid by construction, so built without the per-transition checks.
+        number = {s: k for k, s in enumerate(keep)}
+        labels = [label(order[s]) for s in keep]
+        arcs = [
+            (number[s], tr_ev[t], number[tr_dst[t]])
             for s in keep
             for t in range(first[s], first[s + 1])
             if not removed[tr_dst[t]]
-        )
-        return Automaton(
-            name,
-            tuple(labels[s] for s in keep),
-            alphabet,
-            labelled,
-            labels[0],
-            frozenset(labels[s] for s in keep if marked[s]),
-        )
+        ]
+        marked_at = [k for k, s in enumerate(keep) if marked[s]]
+        return Automaton._from_indexed(name, labels, tuple(alphabet), arcs, marked_at)
 
     return len(keep), n_kept, n, n_trans, iterations, build
 

@@ -7,7 +7,7 @@ transition function δ. Product states stay tuples until :meth:`Automaton.relabe
 
 from __future__ import annotations
 
-from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Hashable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -160,6 +160,49 @@ class Automaton:
             states = tuple(ordered)
         trans = tuple((s, e, t) for s, row in delta.items() for e, t in row.items())
         return cls(name, tuple(states), tuple(events), trans, initial, frozenset(marked))
+
+    @classmethod
+    def _from_indexed(
+        cls,
+        name: str,
+        labels: Sequence[State],
+        events: tuple[Event, ...],
+        arcs: Iterable[tuple[int, str, int]],
+        marked: Iterable[int],
+    ) -> Automaton:
+        """The automaton over ``labels`` (initial ``labels[0]``) with the transitions
+        ``(source index, event name, target index)`` in order and the ``marked`` indices,
+        *without* :meth:`__post_init__`'s checks: for the package's own algorithms, whose
+        output is valid by construction (distinct labels, every index in range, at most
+        one target per state and event, distinct event names). The checks hash every
+        state four times a transition, and product states are nested tuples, whose hash
+        Python does not cache: most of the time of building a supervisor.
+        ``tests/des/test_automaton.py`` checks the result equals the checked constructor's.
+        """
+        rows: list[dict[str, State]] = [{} for _ in labels]
+        trans: list[Transition] = []
+        for s, ev, d in arcs:
+            target = labels[d]
+            rows[s][ev] = target
+            trans.append((labels[s], ev, target))
+        self = object.__new__(cls)
+        put = object.__setattr__
+        put(self, "name", name)
+        put(self, "states", tuple(labels))
+        put(self, "events", events)
+        put(self, "transitions", tuple(trans))
+        put(self, "initial", labels[0] if labels else None)
+        put(self, "marked", frozenset(labels[i] for i in marked))
+        put(self, "attributes", {})
+        put(
+            self,
+            "_delta",
+            MappingProxyType(
+                {lab: MappingProxyType(row) for lab, row in zip(labels, rows, strict=True)}
+            ),
+        )
+        put(self, "_events", MappingProxyType({e.name: e for e in events}))
+        return self
 
     @classmethod
     def empty(cls, name: str, events: Iterable[Event]) -> Automaton:

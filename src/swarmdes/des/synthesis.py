@@ -487,14 +487,11 @@ def _solve_numpy(
             s_labels = spec_cols[0]
         labels = list(zip(p_labels, s_labels, strict=True))
         names = [e.name for e in alphabet]
-        trans = [
-            (labels[s], names[e], labels[d])
-            for s, e, d in zip(
-                arrays.src.tolist(), arrays.evt.tolist(), arrays.dst.tolist(), strict=True
-            )
-        ]
-        marked = [labels[i] for i in arrays.marked.nonzero()[0].tolist()]
-        return Automaton(name, tuple(labels), alphabet, tuple(trans), labels[0], frozenset(marked))
+        events = [names[e] for e in arrays.evt.tolist()]
+        arcs = zip(arrays.src.tolist(), events, arrays.dst.tolist(), strict=True)
+        marked = arrays.marked.nonzero()[0].tolist()
+        # valid by construction (distinct product codes, one target per state and event)
+        return Automaton._from_indexed(name, labels, tuple(alphabet), arcs, marked)
 
     return SynthesisResult(
         name,
