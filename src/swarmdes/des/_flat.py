@@ -164,10 +164,23 @@ def flat_supcon(
                 keep.append(d)
 
     def build() -> Automaton:
+        # A label is (plant part, spec part); many states share a part, so each
+        # part is decoded once per distinct plant or spec code.
+        p_parts: dict[int, Any] = {}
+        s_parts: dict[int, Any] = {}
+
         def label(code: int) -> tuple[Any, Any]:
-            x = tuple(comps[i].states[(code // radix[i]) % size[i]] for i in range(n_comps))
-            p = x[:n_plants] if tupled[0] else x[0]
-            sp = x[n_plants:] if tupled[1] else x[n_plants]
+            sc, pc = divmod(code, p_space)
+            p = p_parts.get(pc)
+            if p is None:
+                x = tuple(comps[i].states[(pc // radix[i]) % size[i]] for i in range(n_plants))
+                p = p_parts[pc] = x if tupled[0] else x[0]
+            sp = s_parts.get(sc)
+            if sp is None:
+                x = tuple(
+                    comps[i].states[(code // radix[i]) % size[i]] for i in range(n_plants, n_comps)
+                )
+                sp = s_parts[sc] = x if tupled[1] else x[0]
             return (p, sp)
 
         # Kept states in order, numbered 0.. (the initial one first), and their arcs:
