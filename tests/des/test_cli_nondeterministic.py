@@ -202,17 +202,54 @@ def test_fsm_refuses_an_nfa_without_initial_state(tmp_path: Path) -> None:
     assert not (tmp_path / "z.fsm").exists()
 
 
-def test_convert_nfa_to_wmod_is_refused_naming_the_format(
+def test_convert_keeps_the_nfa_in_wmod_and_info_reads_it(
     nfa: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    code, _, err = run(["convert", str(nfa), str(tmp_path / "n.wmod")], capsys)
+    wmod = tmp_path / "n.wmod"
+    code, out, _ = run(["convert", str(nfa), str(wmod)], capsys)
+    assert code == 0 and out == f"{wmod}: N (4 states, 5 transitions, nondeterministic: {WHY})\n"
+    text = wmod.read_text(encoding="utf-8")
+    assert text.count('Initial="true"') == 2 and '<Graph Deterministic="false">' in text
+    code, out, _ = run(["info", "--json", str(wmod)], capsys)
+    (row,) = json.loads(out)
+    assert code == 0 and row["kind"] == "PLANT" and row["nondeterministic"] == WHY
+    assert row["initials"] == ["s1", "s2"] and row["initial"] is None
+    # and back: the same model as the .gen file read by its own nd reader
+    code, _, _ = run(["convert", str(wmod), str(tmp_path / "n2.gen")], capsys)
+    assert code == 0
+    same_model(read_gen_nd(tmp_path / "n2.gen"), read_gen_nd(nfa))
+    # --determinize still gives the subset construction in .wmod
+    code, _, _ = run(["convert", "--determinize", str(nfa), str(tmp_path / "d.wmod")], capsys)
+    text = (tmp_path / "d.wmod").read_text(encoding="utf-8")
+    assert code == 0 and read_model(tmp_path / "d.wmod").num_states == 4
+    assert "Deterministic" not in text
+
+
+def test_convert_to_wmod_refuses_an_nfa_without_initial_state(
+    nfa: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    none = tmp_path / "none.gen"
+    none.write_text(NFA_GEN.replace("<InitStates> s1 s2 </InitStates>", ""), encoding="utf-8")
+    code, _, err = run(["convert", str(none), str(tmp_path / "z.wmod")], capsys)
     assert code == 2
     one_line_error(
-        err, f"{tmp_path / 'n.wmod'}: .wmod cannot hold a nondeterministic automaton", WHY
+        err, f"{tmp_path / 'z.wmod'}: cannot write N: a .wmod component", "write .gen, .json"
     )
-    assert "--determinize" in err and not (tmp_path / "n.wmod").exists()
-    code, _, _ = run(["convert", "--determinize", str(nfa), str(tmp_path / "n.wmod")], capsys)
-    assert code == 0 and read_model(tmp_path / "n.wmod").num_states == 4
+    assert not (tmp_path / "z.wmod").exists()
+
+
+def test_supcon_on_an_nfa_module_names_the_wmod_hint(
+    nfa: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wmod = tmp_path / "n.wmod"
+    write_model(read_gen_nd(nfa), wmod)
+    code, _, err = run(["supcon", "--plant", str(wmod), "-o", str(tmp_path / "s.gen")], capsys)
+    assert code == 2
+    one_line_error(
+        err,
+        f"supcon: {wmod}: automaton N is nondeterministic ({WHY})",
+        f"swarmdes convert --determinize {wmod} OUT.wmod",
+    )
 
 
 def _faudes_reference(path: Path) -> Any:
@@ -284,7 +321,7 @@ def test_compose_with_an_nfa_is_nd_product(
     assert faudes_same_languages(to_faudes(determinize(back).relabel()), reference)
 
 
-def test_compose_of_two_nfas_named_and_refused_in_wmod(
+def test_compose_of_two_nfas_kept_in_wmod_and_refused_in_fsm(
     nfa: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     other = tmp_path / "other.json"
@@ -298,10 +335,14 @@ def test_compose_of_two_nfas_named_and_refused_in_wmod(
     assert back.name == "NN"
     same_model(back, expected)
     assert len(back.initials) == 4
-    code, _, err = run(["compose", str(nfa), str(other), "-o", str(tmp_path / "pp.wmod")], capsys)
+    code, _, _ = run(["compose", str(nfa), str(other), "-o", str(tmp_path / "pp.wmod")], capsys)
+    assert code == 0
+    same_model(read_nondeterministic(tmp_path / "pp.wmod"), expected)
+    # .fsm holds one initial state, the product has four
+    code, _, err = run(["compose", str(nfa), str(other), "-o", str(tmp_path / "pp.fsm")], capsys)
     assert code == 2
-    one_line_error(err, f"{tmp_path / 'pp.wmod'}: .wmod cannot hold a nondeterministic")
-    assert not (tmp_path / "pp.wmod").exists()
+    one_line_error(err, f"{tmp_path / 'pp.fsm'}: cannot write N||N: .fsm holds one initial")
+    assert not (tmp_path / "pp.fsm").exists()
 
 
 # --- draw --------------------------------------------------------------------------------

@@ -29,7 +29,7 @@ from swarmdes.des.formats.fsm import parse_fsm
 from swarmdes.des.formats.gen import parse_gen
 from swarmdes.des.formats.jsonfmt import parse_json
 from swarmdes.des.formats.limits import ReadLimits
-from swarmdes.des.formats.wmod import parse_wmod
+from swarmdes.des.formats.wmod import parse_wmod, parse_wmod_nd
 from swarmdes.foundation import strictjson
 from swarmdes.foundation.errors import SwarmdesError
 from swarmdes.foundation.fileio import parse_toml
@@ -161,6 +161,7 @@ _PARSERS: dict[str, Callable[[str], Any]] = {
     "json": lambda t: parse_json(t, "f.json", limits=LIMITS),
     "wmod": lambda t: parse_wmod(t, "f.wmod"),
     "wmod-efa": lambda t: parse_wmod(t, "f.wmod", LIMITS),
+    "wmod-nd": lambda t: parse_wmod_nd(t, "f.wmod", LIMITS),
     "zones": lambda t: parse_zone_list(t, "--estimate"),
     "strictjson": lambda t: strictjson.loads(t, "f.json"),
     "toml": lambda t: parse_toml(t, "f.toml"),
@@ -210,6 +211,19 @@ _VOCAB["wmod-efa"] = _VOCAB["wmod"] + [
     '<UnaryExpression Operator="!">',
     "<EnumSetExpression>",
 ]
+# The same module read nondeterministically, with a second initial node and a second
+# target of 'get' (issue 17: read_wmod_nd).
+_SEEDS["wmod-nd"] = (
+    _SEEDS["wmod-efa"]
+    .replace("</NodeList>", '<SimpleNode Name="T" Initial="true"/></NodeList>')
+    .replace(
+        "</EdgeList>",
+        '<Edge Source="S" Target="S"><LabelBlock><SimpleIdentifier Name="get"/></LabelBlock>'
+        '</Edge><Edge Source="S" Target="T"><LabelBlock><SimpleIdentifier Name="get"/>'
+        "</LabelBlock></Edge></EdgeList>",
+    )
+)
+_VOCAB["wmod-nd"] = _VOCAB["wmod-efa"] + ['Initial="true"', '<Graph Deterministic="false">']
 _SEEDS["toml"] = (
     '[campaign]\nname = "c"\nseed = 1\n[base]\nmax_time_s = 60.0\n'
     "[sweep]\nestimate = [[1, 2], [6, 7]]\ntrial = { a = 1 }\n"

@@ -231,7 +231,7 @@ def needs_determinism(path: str, model: Model, operation: str) -> Automaton:
     if why is None:
         return model.to_automaton(operation)
     suffix = os.path.splitext(path)[1].lower()
-    out = f"OUT{suffix if suffix in ('.gen', '.fsm', '.json', '.cif') else '.gen'}"
+    out = f"OUT{suffix if suffix in ('.gen', '.fsm', '.json', '.wmod', '.cif') else '.gen'}"
     raise UsageError(
         f"{operation}: {path}: automaton {model.name} is nondeterministic ({why}) and "
         f"{operation} needs a deterministic one; determinize it first: "

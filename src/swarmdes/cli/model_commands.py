@@ -184,7 +184,7 @@ def _register_compose(sub: Subparsers) -> None:
         required=True,
         metavar="OUT",
         help="output model file (.gen, .wmod, .fsm, .json, .cif, .dot); with a "
-        "nondeterministic factor the product is nondeterministic (not .wmod)",
+        "nondeterministic factor the product is nondeterministic (.fsm: one initial state)",
     )
     p.add_argument("--name", help="name of the product (default A||B||...)")
     p.set_defaults(func=_cmd_compose)
@@ -202,7 +202,6 @@ def _determinized(model: Model) -> Automaton:
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
-    from ..des.automaton import Automaton
     from ..des.formats import format_of, write_model, write_wmod
 
     check_output(args.output, model=True)
@@ -210,16 +209,8 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     comps: list[tuple[str | None, Model]] = list(load_models(args.input, args.component))
     if args.determinize:
         comps = [(k, _determinized(a)) for k, a in comps]
-    if out_fmt == ".wmod":
-        det = [(k or "PLANT", a) for k, a in comps if isinstance(a, Automaton)]
-        for _, a in comps:
-            if not isinstance(a, Automaton):
-                raise UsageError(
-                    f"{args.output}: .wmod cannot hold a nondeterministic automaton "
-                    f"({a.name}: {a.nondeterminism()}); write .gen, .fsm, .json or .cif, "
-                    "or add --determinize"
-                )
-        write_wmod(args.output, det)
+    if out_fmt == ".wmod":  # every component, nondeterministic ones too
+        write_wmod(args.output, [(k or "PLANT", a) for k, a in comps])
     elif len(comps) != 1:
         names = ", ".join(a.name for _, a in comps)
         raise UsageError(
@@ -246,7 +237,7 @@ def _register_convert(sub: Subparsers) -> None:
         "output",
         metavar="OUT",
         help=".gen, .wmod, .fsm, .json, .cif or .dot (a nondeterministic automaton "
-        "stays one: .gen, .json, .cif, .dot; .fsm with one initial state; not .wmod)",
+        "stays one; .fsm holds one initial state, .wmod at least one)",
     )
     p.add_argument(
         "--component", metavar="NAME", help="the component of a .wmod or .cif module to take"

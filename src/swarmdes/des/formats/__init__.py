@@ -37,7 +37,15 @@ if TYPE_CHECKING:
         to_json_dict,
         write_json,
     )
-    from .wmod import COMPONENT_KINDS, parse_wmod, read_wmod, wmod_text, write_wmod
+    from .wmod import (
+        COMPONENT_KINDS,
+        parse_wmod,
+        parse_wmod_nd,
+        read_wmod,
+        read_wmod_nd,
+        wmod_text,
+        write_wmod,
+    )
 
 __all__ = [
     "READ_EXTENSIONS",
@@ -65,6 +73,8 @@ __all__ = [
     "write_wmod",
     "parse_wmod",
     "wmod_text",
+    "read_wmod_nd",
+    "parse_wmod_nd",
     "read_fsm",
     "write_fsm",
     "parse_fsm",
@@ -90,7 +100,7 @@ WRITE_EXTENSIONS = (".gen", ".wmod", ".fsm", ".json", ".cif", ".dot")
 #: The formats that hold several components, each with a kind (PLANT, SPEC, ...).
 _MODULE_READERS = {".wmod": "read_wmod", ".cif": "read_cif"}
 #: Those of them that hold nondeterministic components (read as NondeterministicAutomaton).
-_MODULE_READERS_ND = {".cif": "read_cif_nd"}
+_MODULE_READERS_ND = {".wmod": "read_wmod_nd", ".cif": "read_cif_nd"}
 
 # Each format's module is imported when a file of that format is first read or
 # written, so that reading a .gen file does not load the XML or JSON readers.
@@ -114,7 +124,16 @@ _LAZY: dict[str, str] = {
         ".jsonfmt",
     ),
     **dict.fromkeys(
-        ("COMPONENT_KINDS", "parse_wmod", "read_wmod", "wmod_text", "write_wmod"), ".wmod"
+        (
+            "COMPONENT_KINDS",
+            "parse_wmod",
+            "parse_wmod_nd",
+            "read_wmod",
+            "read_wmod_nd",
+            "wmod_text",
+            "write_wmod",
+        ),
+        ".wmod",
     ),
     **dict.fromkeys(
         (
@@ -182,11 +201,10 @@ def read_components_any(
     it is deterministic and a :class:`NondeterministicAutomaton` when it is not.
 
     One reading: the nondeterministic reader of the format (``.gen``, ``.fsm``,
-    ``.json``, ``.cif``), whose result is converted where it is deterministic, so a
-    deterministic file gives what :func:`read_components` gives (the deterministic
-    readers refuse exactly the files the conversion does not take: several or no
-    initial states, several targets on one event). A format without such a reader
-    (``.wmod``) is read by :func:`read_components`.
+    ``.json``, ``.wmod``, ``.cif``), whose result is converted where it is
+    deterministic, so a deterministic file gives what :func:`read_components` gives
+    (the deterministic readers refuse exactly the files the conversion does not take:
+    several or no initial states, several targets on one event).
     """
     ext = format_of(path)
     models: list[tuple[str | None, NondeterministicAutomaton]]
@@ -194,7 +212,7 @@ def read_components_any(
         models = [(None, _function(_READ_ND[ext])(path))]
     elif ext in _MODULE_READERS_ND:
         models = list(_function(_MODULE_READERS_ND[ext])(path))
-    else:
+    else:  # defensive: every readable format has a nondeterministic reader
         return list(read_components(path))
     return [(k, m.to_automaton() if m.is_deterministic else m) for k, m in models]
 
@@ -254,8 +272,8 @@ def _only(comps: Sequence[tuple[str | None, _M]], path: PathLike) -> _M:
 def read_nondeterministic(path: PathLike) -> NondeterministicAutomaton:
     """Read ``path`` as a :class:`NondeterministicAutomaton`: several (or no) initial
     states and several targets per event are allowed (``.gen``, ``.fsm``, ``.json``,
-    ``.cif``). A module gives its first component, as :func:`read_model` does (a
-    ``.cif`` one nondeterministic or not; a ``.wmod`` one deterministic)."""
+    ``.wmod``, ``.cif``; ``.wmod`` takes no graph without an initial node). A module
+    gives its first component, as :func:`read_model` does."""
     ext = format_of(path)
     if ext in _READ_ND:
         automaton: NondeterministicAutomaton = _function(_READ_ND[ext])(path)
@@ -276,25 +294,11 @@ def write_model(automaton: Automaton | NondeterministicAutomaton, path: PathLike
     ``.wmod`` and ``.cif`` get one PLANT component (use :func:`write_wmod` or
     :func:`~swarmdes.des.formats.cif.write_cif` for several). Writes are atomic: on
     error the target is left untouched. A nondeterministic automaton is written to
-    ``.gen``, ``.fsm`` (one initial state only), ``.json``, ``.cif`` and ``.dot``
-    (one arrow per initial state); ``.wmod`` refuses it with a :class:`FormatError`
-    naming the format unless it is deterministic.
+    ``.gen``, ``.json``, ``.cif``, ``.dot`` (one arrow per initial state), ``.wmod``
+    (at least one initial state while it has states) and ``.fsm`` (exactly one);
+    where the format cannot hold it, a :class:`FormatError` names the format.
     """
     ext = format_of(path, writing=True)
-    if isinstance(automaton, NondeterministicAutomaton):
-        if ext in (".gen", ".fsm", ".json", ".dot"):
-            _function(_WRITE[ext])(automaton, path)
-            return
-        if ext == ".cif":
-            _function("write_cif")(path, [("PLANT", automaton)])
-            return
-        if not automaton.is_deterministic:
-            raise FormatError(
-                f"{ext} cannot hold a nondeterministic automaton "
-                f"({automaton.nondeterminism()}); write .gen, .fsm, .json or .cif",
-                str(path),
-            )
-        automaton = automaton.to_automaton()
     if ext == ".wmod":
         _function("write_wmod")(path, [("PLANT", automaton)])
     elif ext == ".cif":

@@ -28,8 +28,12 @@ Semantics chosen (docs/formats.md, "Waters .wmod"):
 * Each variable needs exactly one initial value (``<VariableInitial>``), each
   component exactly one initial location. Two edges of one state on one event that
   lead to different (location, valuation) pairs are refused as nondeterministic,
-  naming the state and event. A variable no component uses is ignored, unless it
-  has a marking predicate (refused: it would constrain every state).
+  naming the state and event. :func:`unfold_nd` (for :func:`.wmod.read_wmod_nd`)
+  keeps them instead: several initial locations and initial values give an initial
+  state per combination (Waters' variable automata have several initial states,
+  Supremica issue 90), and such an event a transition to each pair. A variable no
+  component uses is ignored, unless it has a marking predicate (refused: it would
+  constrain every state).
 
 The unfolding counts states and transitions against the reader's limits
 (:class:`~swarmdes.des.formats.limits.ReadLimits`, ``SWARMDES_MAX_STATES``) and stops
@@ -39,18 +43,21 @@ with an error naming the limit before it runs away.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 from ..automaton import Automaton
 from ..errors import FormatError, ModelError
+from ..nondeterministic import NondeterministicAutomaton
 from .wmod_expr import Expr, ExprError, Value, VarSlot, compile_expr
 from .wmod_graph import expr_variables
 
 if TYPE_CHECKING:
+    from ..events import Event
     from .wmod_read import Component, ModuleReader, VarNames
 
-__all__ = ["unfold"]
+__all__ = ["unfold", "unfold_nd"]
 
 Valuation = tuple[Value, ...]
 Where = str | None
@@ -64,6 +71,15 @@ def _state_name(locs: Sequence[str], names: Sequence[str], vals: Valuation) -> s
     return base + "{" + ",".join(f"{n}={v}" for n, v in zip(names, vals, strict=True)) + "}"
 
 
+class _Unfolded(NamedTuple):
+    name: str
+    states: tuple[str, ...]
+    events: tuple[Event, ...]
+    transitions: tuple[tuple[str, str, str], ...]
+    initials: tuple[str, ...]
+    marked: frozenset[str]
+
+
 def unfold(
     reader: ModuleReader,
     members: list[Component],
@@ -74,6 +90,7 @@ def unfold(
     marking_members: frozenset[int] | None = None,
     marking_vars: frozenset[str] | None = None,
     note: str = "",
+    nd_hint: bool = False,
 ) -> Automaton:
     """The reachable plain automaton of ``members`` over the variables ``var_names``.
 
@@ -83,7 +100,58 @@ def unfold(
     when the locations of the members numbered in ``marking_members`` (default: all)
     are marked and the predicates of the ``marking_vars`` (default: all of
     ``var_names``) hold. ``name`` defaults to the members' names joined by ``||``;
-    ``note`` is added to a nondeterminism error."""
+    ``note`` is added to a nondeterminism error, and with ``nd_hint`` that error and
+    one on several initial values point to :func:`.wmod.read_wmod_nd`."""
+    u = _unfold(
+        reader,
+        members,
+        var_names,
+        name=name,
+        untracked=untracked,
+        marking_members=marking_members,
+        marking_vars=marking_vars,
+        note=note,
+        nd_hint=nd_hint,
+        nondeterministic=False,
+    )
+    where0, line0 = members[0].where, members[0].line
+    try:
+        return Automaton(
+            u.name, u.states, u.events, u.transitions, next(iter(u.initials), None), u.marked
+        )
+    except ModelError as err:  # defensive
+        raise FormatError(str(err), where0, line0) from None
+
+
+def unfold_nd(
+    reader: ModuleReader, members: list[Component], var_names: list[str]
+) -> NondeterministicAutomaton:
+    """:func:`unfold` keeping nondeterminism: every combination of the members' initial
+    locations and the variables' initial values is an initial state, and an event
+    whose enabled edges lead to several (location, valuation) pairs gets a
+    transition to each."""
+    u = _unfold(reader, members, var_names, nondeterministic=True)
+    try:
+        return NondeterministicAutomaton(
+            u.name, u.states, u.events, u.transitions, frozenset(u.initials), u.marked
+        )
+    except ModelError as err:  # defensive
+        raise FormatError(str(err), members[0].where, members[0].line) from None
+
+
+def _unfold(
+    reader: ModuleReader,
+    members: list[Component],
+    var_names: list[str],
+    *,
+    nondeterministic: bool,
+    name: str | None = None,
+    untracked: frozenset[str] = frozenset(),
+    marking_members: frozenset[int] | None = None,
+    marking_vars: frozenset[str] | None = None,
+    note: str = "",
+    nd_hint: bool = False,
+) -> _Unfolded:
     slots = {n: k for k, n in enumerate(var_names)}
     atoms: dict[str, Value] = {}
     for var in reader.variables.values():
@@ -144,7 +212,7 @@ def unfold(
         return truth
 
     # initial values and marking predicates of the variables
-    initial: list[Value] = []
+    initial: list[list[Value]] = []
     markings: list[tuple[int, _Fn]] = []
     for k, vname in enumerate(var_names):
         var = reader.variables[vname]
@@ -152,15 +220,19 @@ def unfold(
             raise FormatError(f"variable {vname!r} has no <VariableInitial>", var.where, var.line)
         pred = predicate_at(var.initial, var.scope, var.names, {vname: 0}, var.where)
         starts = [v for v in var.values if pred((v,))]
-        if len(starts) != 1:
+        if not starts or (len(starts) > 1 and not nondeterministic):
             shown = ", ".join(map(str, starts[:5])) + (", ..." if len(starts) > 5 else "")
+            # several initial values are several initial states (Waters' variable
+            # automata have them, Supremica issue 90): the nondeterministic reading
+            need = "at least one" if nondeterministic else "exactly one"
+            hint = "; read_wmod_nd reads them as several initial states" if nd_hint else ""
             raise FormatError(
                 f"variable {vname!r} has {len(starts)} initial values ({shown}); "
-                "the unfolding needs exactly one",
+                f"the unfolding needs {need}{hint}",
                 var.where,
                 var.line,
             )
-        initial.append(starts[0])
+        initial.append(starts)
         if var.marking is not None and (marking_vars is None or vname in marking_vars):
             markings.append(
                 (k, predicate_at(var.marking, var.scope, var.names, {vname: 0}, var.where))
@@ -201,16 +273,22 @@ def unfold(
     name = "||".join(m.name for m in members) if name is None else name
     events = tuple(reader.events[ev] for ev in alphabet)
     if any(not m.nodes for m in members):
-        return Automaton(name, (), events, (), None, frozenset())
-    start = (tuple(m.initial[0][0] for m in members), tuple(initial))
-    index = {start: 0}
-    order = [start]
-    transitions: list[tuple[int, str, int]] = []
+        return _Unfolded(name, (), events, (), (), frozenset())
     line0, where0 = members[0].line, members[0].where
+    # the initial states: one unless read nondeterministically, where every member's
+    # initial location and every variable's initial value combine (counted first)
+    choices = [[n for n, _ in m.initial] for m in members]
+    count = math.prod(len(c) for c in choices) * math.prod(len(v) for v in initial)
+    reader.limits.check("states", count, where0, line0)
+    order = [
+        (locs, vals) for locs in itertools.product(*choices) for vals in itertools.product(*initial)
+    ]
+    index = {start: k for k, start in enumerate(order)}
+    transitions: list[tuple[int, str, int]] = []
 
     def step(
         locs: tuple[str, ...], vals: Valuation, ev: str
-    ) -> set[tuple[tuple[str, ...], Valuation]]:
+    ) -> list[tuple[tuple[str, ...], Valuation]]:
         options = []
         for k in users[ev]:
             enabled = []
@@ -218,9 +296,9 @@ def unfold(
                 if all(g(vals) for g in guards):
                     enabled.append((k, dst, actions))
             if not enabled:
-                return set()
+                return []
             options.append(enabled)
-        targets = set()
+        targets: dict[tuple[tuple[str, ...], Valuation], None] = {}  # in edge order
         for combo in itertools.product(*options):
             new_locs = list(locs)
             assigned: dict[int, Value] = {}
@@ -240,22 +318,27 @@ def unfold(
             new_vals = list(vals)
             for s, v in assigned.items():
                 new_vals[s] = v
-            targets.add((tuple(new_locs), tuple(new_vals)))
-        return targets
+            targets[(tuple(new_locs), tuple(new_vals))] = None
+        return list(targets)
 
     pos = 0
     while pos < len(order):
         locs, vals = order[pos]
         for ev in alphabet:
             targets = step(locs, vals, ev)
-            if len(targets) > 1:
+            if len(targets) > 1 and not nondeterministic:
                 shown = " and ".join(
                     sorted(_state_name(t[0], var_names, t[1]) for t in targets)[:2]
                 )
                 raise FormatError(
                     f"component {name!r}: nondeterministic: state "
                     f"{_state_name(locs, var_names, vals)!r} has several transitions on "
-                    f"{ev!r} (to {shown}){note}",
+                    f"{ev!r} (to {shown}){note}"
+                    + (
+                        "; read it with read_wmod_nd (a NondeterministicAutomaton)"
+                        if nd_hint
+                        else ""
+                    ),
                     where0,
                     line0,
                 )
@@ -277,17 +360,14 @@ def unfold(
             fn((vals[k],)) for k, fn in markings
         ):
             marked.add(sname)
-    try:
-        return Automaton(
-            name,
-            tuple(names),
-            events,
-            tuple((names[s], ev, names[d]) for s, ev, d in transitions),
-            names[0],
-            frozenset(marked),
-        )
-    except ModelError as err:  # defensive
-        raise FormatError(str(err), where0, line0) from None
+    return _Unfolded(
+        name,
+        tuple(names),
+        events,
+        tuple((names[s], ev, names[d]) for s, ev, d in transitions),
+        tuple(names[:count]),
+        frozenset(marked),
+    )
 
 
 def _apply(op: str, old: Value, rhs: Value, line: int) -> Value:

@@ -4,7 +4,9 @@
 nodes with ``:accepting``, edges with label blocks and guard/action blocks) and
 :func:`read_variable` a ``<VariableComponent>`` into the reader's
 :class:`~.wmod_read.ModuleState`. :func:`plain_automaton` turns a component without
-variables, guards or actions into an :class:`~swarmdes.des.Automaton` node for node;
+variables, guards or actions into an :class:`~swarmdes.des.Automaton` node for node
+(:func:`plain_nd` into a :class:`~swarmdes.des.NondeterministicAutomaton`, keeping
+several initial nodes and several targets of one node and event);
 :func:`resolve_component` names the variables a component reads and writes globally,
 for the unfolding (:mod:`.wmod_kinds`, :mod:`.wmod_efa`). Inside an instance the
 component and variable names carry the instance prefix (``inst.G``, ``inst.x``) and a
@@ -18,10 +20,12 @@ from typing import TYPE_CHECKING
 
 from ..automaton import Automaton, State
 from ..errors import FormatError, ModelError
+from ..nondeterministic import NondeterministicAutomaton
 from .wmod_expr import ASSIGNMENTS, Binary, Expr, ExprError, Ident, Unary, identifier_name
 from .wmod_read import ACCEPTING, COMPONENT_KINDS, Component, Edge, Variable
 
 if TYPE_CHECKING:
+    from ..events import Event
     from .wmod_expr import Value
     from .wmod_read import ModuleReader
     from .wmod_xml import XmlNode
@@ -30,6 +34,7 @@ __all__ = [
     "read_variable",
     "read_component",
     "plain_automaton",
+    "plain_nd",
     "resolve_component",
     "expr_variables",
 ]
@@ -119,6 +124,10 @@ def read_component(reader: ModuleReader, comp: XmlNode, scope: dict[str, Value])
         raise reader.err(f"component {cname!r} needs exactly one <Graph>", comp)
     c = Component(cname, kind, comp.line, scope, reader.var_names, reader.where)
     ctx = f"component {cname!r}"
+    # Waters' flag for a graph that may be nondeterministic (ESCET's cif2supremica
+    # writes Deterministic="false"); both readers take either value
+    if graphs[0].attrs.get("Deterministic", "true") not in ("true", "false", "1", "0"):
+        raise reader.err(f"{ctx}: <Graph> Deterministic must be true or false", graphs[0])
     for part in graphs[0].parts():
         if part.tag == "LabelBlock":  # blocked events
             for name, ident in reader.labels(part.parts(), scope, f"{ctx} blocked events"):
@@ -133,13 +142,20 @@ def read_component(reader: ModuleReader, comp: XmlNode, scope: dict[str, Value])
                 _read_edge(reader, c, edge)
         else:
             raise reader.unsupported(part, f"{ctx} <Graph>")
+    nondeterministic = reader.state.nondeterministic
     if c.nodes and not c.initial:
-        raise reader.err(f'{ctx}: no initial state (no node has Initial="true")', graphs[0])
-    if len(c.initial) > 1:
+        # what Waters makes of a graph without an initial node was not established
+        # from a source at hand, so both readers refuse it (docs/formats.md)
+        hint = (
+            "; read_wmod_nd reads several initial nodes, but not none" if nondeterministic else ""
+        )
+        raise reader.err(f'{ctx}: no initial state (no node has Initial="true"){hint}', graphs[0])
+    if len(c.initial) > 1 and not nondeterministic:
         raise reader.err(
             f"{ctx}: {len(c.initial)} initial states "
-            f"({', '.join(repr(s) for s, _ in c.initial)}); a swarmdes Automaton "
-            "has exactly one",
+            f"({', '.join(repr(s) for s, _ in c.initial)}); a swarmdes Automaton is "
+            "deterministic with exactly one initial state (read_wmod_nd reads it as a "
+            "NondeterministicAutomaton)",
             c.initial[1][1],
         )
     reader.components.append(c)
@@ -253,37 +269,66 @@ def _read_guard_actions(reader: ModuleReader, c: Component, e: Edge, block: XmlN
 
 
 def plain_automaton(reader: ModuleReader, c: Component) -> Automaton:
-    """A component without variables, guards or actions, node for node."""
-    ctx = f"component {c.name!r}"
-    transitions: list[tuple[str, str, str]] = []
-    delta: dict[tuple[str, str], tuple[str, int]] = {}
-    for e in c.edges:
-        for ev, ident in e.events:
-            prior = delta.get((e.src, ev))
-            if prior is not None:
-                if prior[0] == e.dst:
-                    raise FormatError(
-                        f"{ctx}: transition ({e.src}, {ev}, {e.dst}) is listed twice",
-                        c.where,
-                        ident.line,
-                    )
-                raise FormatError(
-                    f"{ctx}: nondeterministic: state {e.src!r} has two transitions "
-                    f"on {ev!r} (to {prior[0]!r} at line {prior[1]} and to {e.dst!r})",
-                    c.where,
-                    ident.line,
-                )
-            delta[(e.src, ev)] = (e.dst, ident.line)
-            transitions.append((e.src, ev, e.dst))
-    marked = c.marked if c.accepting_in_alphabet else set(c.nodes)
-    events = sorted((reader.events[n] for n in c.alphabet), key=lambda ev: reader.order[ev.name])
+    """A component without variables, guards or actions, node for node; two edges of
+    one node on one event to different nodes are refused, pointing to
+    :func:`.wmod.read_wmod_nd`."""
+    transitions, events, marked = _plain_parts(reader, c, nondeterministic=False)
     init: State | None = c.initial[0][0] if c.initial else None
     try:
         return Automaton(
-            c.name, tuple(c.nodes), tuple(events), tuple(transitions), init, frozenset(marked)
+            c.name, tuple(c.nodes), events, tuple(transitions), init, frozenset(marked)
         )
     except ModelError as err:  # defensive
         raise FormatError(str(err), c.where, c.line) from None
+
+
+def plain_nd(reader: ModuleReader, c: Component) -> NondeterministicAutomaton:
+    """:func:`plain_automaton` keeping every initial node and every target."""
+    transitions, events, marked = _plain_parts(reader, c, nondeterministic=True)
+    try:
+        return NondeterministicAutomaton(
+            c.name,
+            tuple(c.nodes),
+            events,
+            tuple(transitions),
+            frozenset(n for n, _ in c.initial),
+            frozenset(marked),
+        )
+    except ModelError as err:  # defensive
+        raise FormatError(str(err), c.where, c.line) from None
+
+
+def _plain_parts(
+    reader: ModuleReader, c: Component, nondeterministic: bool
+) -> tuple[list[tuple[str, str, str]], tuple[Event, ...], set[str]]:
+    """The transitions (an edge listed twice refused), the events in declaration order
+    and the marked nodes (all of them without ``:accepting``, Waters' rule)."""
+    ctx = f"component {c.name!r}"
+    transitions: list[tuple[str, str, str]] = []
+    delta: dict[tuple[str, str], tuple[str, int]] = {}
+    seen: set[tuple[str, str, str]] = set()
+    for e in c.edges:
+        for ev, ident in e.events:
+            if (e.src, ev, e.dst) in seen:
+                raise FormatError(
+                    f"{ctx}: transition ({e.src}, {ev}, {e.dst}) is listed twice",
+                    c.where,
+                    ident.line,
+                )
+            prior = delta.setdefault((e.src, ev), (e.dst, ident.line))
+            if prior[0] != e.dst and not nondeterministic:
+                raise FormatError(
+                    f"{ctx}: nondeterministic: state {e.src!r} has two transitions "
+                    f"on {ev!r} (to {prior[0]!r} at line {prior[1]} and to {e.dst!r}); "
+                    "read it with read_wmod_nd (a NondeterministicAutomaton)",
+                    c.where,
+                    ident.line,
+                )
+            seen.add((e.src, ev, e.dst))
+            transitions.append((e.src, ev, e.dst))
+    marked = c.marked if c.accepting_in_alphabet else set(c.nodes)
+    events = sorted((reader.events[n] for n in c.alphabet), key=lambda ev: reader.order[ev.name])
+    return transitions, tuple(events), marked
 
 
 def expr_variables(c: Component, expr: Expr) -> list[str]:

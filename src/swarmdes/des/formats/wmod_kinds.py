@@ -53,22 +53,29 @@ guards makes nondeterministic.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias
 
 from ..errors import FormatError
-from .wmod_efa import unfold
-from .wmod_graph import expr_variables, plain_automaton, resolve_component
+from .wmod_efa import unfold, unfold_nd
+from .wmod_graph import expr_variables, plain_automaton, plain_nd, resolve_component
 
 if TYPE_CHECKING:
     from ..automaton import Automaton
+    from ..nondeterministic import NondeterministicAutomaton
     from .wmod_read import Component, ModuleReader
+
+    Model: TypeAlias = Automaton | NondeterministicAutomaton
 
 __all__ = ["unfold_module"]
 
 
-def unfold_module(reader: ModuleReader) -> list[tuple[str, Automaton]]:
+def unfold_module(reader: ModuleReader) -> list[tuple[str, Model]]:
     """Every component of the expanded module as ``(kind, automaton)``, in file order;
-    components sharing variables are unfolded together (the module docstring)."""
+    components sharing variables are unfolded together (the module docstring). Read
+    nondeterministically (``reader.state.nondeterministic``), plain components and
+    groups of one kind come out as :class:`~swarmdes.des.NondeterministicAutomaton` s
+    keeping their nondeterminism; a group of PLANT and other components is unfolded
+    deterministically as before (the split into kinds is defined for that only)."""
     comps = reader.components
     for c in comps:
         resolve_component(c)
@@ -87,11 +94,12 @@ def unfold_module(reader: ModuleReader) -> list[tuple[str, Automaton]]:
                 variable.where,
                 variable.line,
             )
-    placed: list[tuple[int, str, Automaton]] = []  # (position, kind, automaton)
+    placed: list[tuple[int, str, Model]] = []  # (position, kind, automaton)
     done: set[int] = set()
+    plain = plain_nd if reader.state.nondeterministic else plain_automaton
     for k, c in enumerate(comps):
         if not c.extended and not c.variables:  # a plain automaton, node for node
-            placed.append((k, c.kind, plain_automaton(reader, c)))
+            placed.append((k, c.kind, plain(reader, c)))
             continue
         leader = groups.find(k)
         if leader in done:
@@ -124,18 +132,32 @@ def _variables_of(members: list[Component]) -> list[str]:
     return list(out)
 
 
-def _unfold_group(reader: ModuleReader, indices: list[int]) -> list[tuple[int, str, Automaton]]:
+def _unfold_group(reader: ModuleReader, indices: list[int]) -> list[tuple[int, str, Model]]:
     comps = reader.components
     members = [comps[j] for j in indices]
     variables = _variables_of(members)
     kinds = {m.kind for m in members}
     if len(kinds) == 1:
-        return [(indices[0], members[0].kind, unfold(reader, members, variables))]
+        one: Model
+        if reader.state.nondeterministic:
+            one = unfold_nd(reader, members, variables)
+        else:
+            one = unfold(reader, members, variables, nd_hint=True)
+        return [(indices[0], members[0].kind, one)]
+    for m in members:  # several only when read nondeterministically
+        if len(m.initial) > 1:
+            raise FormatError(
+                f"component {m.name!r}: {len(m.initial)} initial states; variables shared "
+                "by PLANT and other components are unfolded for deterministic components "
+                "only (one initial node each)",
+                m.where,
+                m.initial[1][1],
+            )
     plants = [j for j in indices if comps[j].kind == "PLANT"]
     others = [j for j in indices if comps[j].kind != "PLANT"]
     spec_vars = _specification_variables(reader, indices)
     _check_plant_edges(reader, plants, spec_vars)
-    out: list[tuple[int, str, Automaton]] = []
+    out: list[tuple[int, str, Model]] = []
     # the plant automata: plant components linked by plant variables
     linked = _Partition(len(comps))
     owner: dict[str, int] = {}

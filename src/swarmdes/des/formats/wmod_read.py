@@ -23,8 +23,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-from ..automaton import Automaton
 from ..errors import FormatError
 from ..events import Event
 from .limits import ReadLimits, default_limits
@@ -40,6 +40,10 @@ from .wmod_expr import (
     identifier_name,
 )
 from .wmod_xml import XmlNode
+
+if TYPE_CHECKING:
+    from ..automaton import Automaton
+    from ..nondeterministic import NondeterministicAutomaton
 
 __all__ = [
     "COMPONENT_KINDS",
@@ -137,6 +141,7 @@ class ModuleState:
     variable_values: int = 0  # the values of every variable's range, together
     elements: int = 0  # elements the foreach blocks and instances expand to, together
     trees: dict[str, XmlNode] = field(default_factory=dict)  # parsed instantiated files
+    nondeterministic: bool = False  # read_wmod_nd: several initial nodes and targets kept
 
 
 @dataclass
@@ -152,7 +157,8 @@ class Site:
 
 class ModuleReader:
     """Expands one module (see the module docstring); :meth:`read` gives the
-    components as ``(kind, automaton)``."""
+    components as ``(kind, automaton)``, keeping several initial nodes and targets
+    with ``nondeterministic`` (:func:`.wmod.parse_wmod_nd`)."""
 
     def __init__(
         self,
@@ -166,11 +172,13 @@ class ModuleReader:
         site: Site | None = None,
         event_bindings: dict[str, list[str]] | None = None,
         constant_bindings: dict[str, Value] | None = None,
+        nondeterministic: bool = False,
     ) -> None:
         self.root = root
         self.where = where
         if state is None:
-            state = ModuleState(default_limits() if limits is None else limits)
+            limits = default_limits() if limits is None else limits
+            state = ModuleState(limits, nondeterministic=nondeterministic)
         self.state = state
         self.limits = self.state.limits
         self.events = self.state.events
@@ -274,8 +282,9 @@ class ModuleReader:
 
     # --- the module ---------------------------------------------------------------
 
-    def read(self) -> tuple[str, list[tuple[str, Automaton]]]:
-        """The top module: its name and its components as ``(kind, automaton)``."""
+    def read(self) -> tuple[str, list[tuple[str, Automaton | NondeterministicAutomaton]]]:
+        """The top module: its name and its components as ``(kind, automaton)``
+        (nondeterministic ones only when the state says ``nondeterministic``)."""
         from .wmod_kinds import unfold_module
 
         self.expand()
