@@ -243,8 +243,11 @@ class Effects:
       "Data-Driven System Identification of Quadrotors Subject to Motor Delays",
       arXiv 2404.07837) and set it.
 
-    The kinematic twin models none of them (it is the point mass of the paper's
-    discrete analysis), so the kinematic Table I does not depend on these settings.
+    The kinematic backend models none of them (it is the point mass of the paper's
+    discrete analysis), so the kinematic Table I does not depend on these settings; the
+    ``twin`` backend realises commands with the drag linearised at hover (and the
+    identified inner-loop lag), the part of the rigid body's response that matters at
+    the mission's scale (docs/simulation.md, "The rigid body's twin").
     """
 
     drag: bool = True

@@ -1,4 +1,5 @@
-"""Simulation backends: ``kinematic`` (NumPy point masses) and ``pybullet`` (rigid bodies).
+"""Simulation backends: ``kinematic`` (NumPy point masses), ``pybullet`` (rigid bodies)
+and ``twin`` (point masses that realise commands as the rigid body does).
 
 ``make_backend(name, n_drones, controller="mpc", **options)`` imports the backend's
 module only when it is asked for, so choosing ``kinematic`` never loads PyBullet.
@@ -21,6 +22,7 @@ __all__ = ["BACKENDS", "make_backend"]
 BACKENDS: dict[str, tuple[str, str]] = {
     "kinematic": (".kinematic", "KinematicBackend"),
     "pybullet": (".pybullet_backend", "PyBulletBackend"),
+    "twin": (".kinematic", "TwinBackend"),
 }
 
 

@@ -34,6 +34,7 @@ from ..controllers import (
     make_controller,
 )
 from ..controllers.attitude import AttitudeGains
+from ..controllers.inner_model import PlantResponse
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError
 
 try:
@@ -102,6 +103,9 @@ class Backend(ABC):
     #: The aerodynamic effects the plant models (None: none; set before __init__ runs
     #: by a plant that has them, so the MPC can predict with them).
     effects: Effects | None = None
+    #: How an acceleration plant realises a command, when not at once (None: at once;
+    #: set before __init__ runs, so the MPC can predict with it: the twin's lag, drag).
+    response: PlantResponse | None = None
 
     def __init__(
         self,
@@ -134,6 +138,7 @@ class Backend(ABC):
                 attitude_gains=attitude_gains,
                 dt=self.dt,
                 plant_effects=self.effects,
+                plant_response=self.response,
             )
         elif controller.output != self.command:
             raise ParameterError(

@@ -15,7 +15,8 @@ from ...foundation.extras import missing_extra
 from .._ufuncs import clip
 from ..controllers import CONTROL_RATE, Controller, MPCConfig, PIDGains, SwarmState
 from ..controllers.attitude import AttitudeGains
-from ..crazyflie import CrazyflieParams, FlightLimits
+from ..controllers.inner_model import rigid_body_response
+from ..crazyflie import CrazyflieParams, Effects, FlightLimits
 from ..dynamics import rotation_from_yaw
 from .base import Backend
 
@@ -27,7 +28,7 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-__all__ = ["KinematicBackend"]
+__all__ = ["KinematicBackend", "TwinBackend"]
 
 
 def _frozen(a: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -95,12 +96,16 @@ class KinematicBackend(Backend):
         )
 
     def _advance(self, command: NDArray[np.float64]) -> SwarmState:
-        state = self._state
-        assert state is not None
-        dt = self.dt
         # The plant enforces the acceleration box itself unless the controller
         # guarantees the same box (the built-in ones clip their output).
         a = command if self._trust_command else clip(command, self._a_lo, self._a_hi)
+        return self._integrate(a)
+
+    def _integrate(self, a: NDArray[np.float64]) -> SwarmState:
+        """One step with the acceleration ``a`` realised (before the disturbance)."""
+        state = self._state
+        assert state is not None
+        dt = self.dt
         if self._has_disturbance:
             a = a + self.disturbances
         v0 = state.velocities
@@ -109,3 +114,66 @@ class KinematicBackend(Backend):
         v = clip(a * self._dt_n + v0, self._v_min, self._v_max)
         p = (v + v0) * self._half_dt_n + state.positions
         return SwarmState(self._steps * dt, p, v, self._attitudes, self._rotations, self._zeros)
+
+
+class TwinBackend(KinematicBackend):
+    """The kinematic twin of the PyBullet rigid body (backend ``twin``).
+
+    The point mass of :class:`KinematicBackend`, but a command is realised as the rigid
+    body realises it (:func:`~swarmdes.sim.controllers.inner_model.rigid_body_response`):
+    horizontally through the first-order lag identified on the simulated drone behind
+    its attitude loop and lead filter (0.040 s with the default gains), vertically at
+    once, and against the rotor drag linearised at hover (cf2x coefficients, 0.21 and
+    0.23 1/s), the drag the PyBullet plant applies by default (``Effects``). The MPC
+    predicts with the same response, as it does on PyBullet. Trial 1 start 1 flies within
+    0.1 m of the PyBullet run at every sample (tests/sim/test_twin.py), where the
+    paper's point mass (``kinematic``) drifts 1.6 m apart over the run; it stays the
+    default backend of the paper's discrete analysis.
+    """
+
+    name = "twin"
+
+    def __init__(
+        self,
+        n_drones: int,
+        controller: Controller | str = "mpc",
+        *,
+        params: CrazyflieParams | None = None,
+        limits: FlightLimits | None = None,
+        mpc: MPCConfig | None = None,
+        pid: PIDGains | None = None,
+        attitude_gains: AttitudeGains | None = None,
+        dt: float = 1.0 / CONTROL_RATE,
+        effects: Effects | None = None,
+    ) -> None:
+        p = params or CrazyflieParams()
+        lim = (limits or FlightLimits()).validate(p)
+        # set before the controller is built, so the MPC predicts with it
+        self.response = rigid_body_response(p, lim, attitude_gains, float(dt), effects)
+        super().__init__(
+            n_drones,
+            controller,
+            params=p,
+            limits=lim,
+            mpc=mpc,
+            pid=pid,
+            attitude_gains=attitude_gains,
+            dt=dt,
+        )
+        r = self.response
+        self._lag_weight = float(-np.expm1(-self.dt / r.lag_s)) if r.lag_s > 0.0 else 1.0
+        self._drag = np.tile([r.drag_xy, r.drag_xy, r.drag_z], (n_drones, 1))
+        self._realised = np.zeros((n_drones, 3))
+
+    def _reset(self, positions: NDArray[np.float64], yaws: NDArray[np.float64]) -> SwarmState:
+        self._realised = np.zeros((self.n_drones, 3))
+        return super()._reset(positions, yaws)
+
+    def _advance(self, command: NDArray[np.float64]) -> SwarmState:
+        state = self._state
+        assert state is not None
+        a = command if self._trust_command else clip(command, self._a_lo, self._a_hi)
+        real = self._realised
+        real[:, :2] += (a[:, :2] - real[:, :2]) * self._lag_weight
+        real[:, 2] = a[:, 2]
+        return self._integrate(real - self._drag * state.velocities)

@@ -19,6 +19,7 @@ from .catalogue import CONTROL_RATE, CONTROLLERS
 if TYPE_CHECKING:
     from .attitude import AttitudeController, AttitudeGains, Mixer, desired_attitude
     from .base import Controller, Output
+    from .inner_model import PlantResponse
     from .mpc import MPCConfig, MPCController, MPCSolveResult
     from .pid import PIDController, PIDGains
     from .state import Setpoints, SwarmState, as_setpoints
@@ -76,11 +77,13 @@ def make_controller(
     attitude_gains: AttitudeGains | None = None,
     dt: float = 1.0 / CONTROL_RATE,
     plant_effects: Effects | None = None,
+    plant_response: PlantResponse | None = None,
 ) -> Controller:
     """Build the controller called ``name`` (``mpc`` or ``pid``).
 
     ``plant_effects``: the aerodynamic effects the plant models, for the MPC's
-    prediction model (it includes the drag the plant applies)."""
+    prediction model (it includes the drag the plant applies); ``plant_response``: how
+    an acceleration plant realises a command (the twin's lag and drag), likewise."""
     common: dict[str, Any] = {
         "output": output,
         "params": params,
@@ -91,7 +94,9 @@ def make_controller(
     if name == "mpc":
         from .mpc import MPCController
 
-        return MPCController(mpc, plant_effects=plant_effects, **common)
+        return MPCController(
+            mpc, plant_effects=plant_effects, plant_response=plant_response, **common
+        )
     if name == "pid":
         from .pid import PIDController
 

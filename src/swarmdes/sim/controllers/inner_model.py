@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from ...foundation.extras import missing_extra
-from ..crazyflie import CrazyflieParams, FlightLimits
+from ..crazyflie import CrazyflieParams, Effects, FlightLimits
 from ..dynamics import quadrotor_rhs, quat_to_rotation
 from .attitude import AttitudeController, AttitudeGains, LeadFilter
 
@@ -28,7 +28,14 @@ try:
 except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imports
     raise missing_extra("numpy", "sim") from _exc
 
-__all__ = ["InnerLoopModel", "identify_inner_loop", "step_response"]
+__all__ = [
+    "InnerLoopModel",
+    "PlantResponse",
+    "hover_drag",
+    "identify_inner_loop",
+    "rigid_body_response",
+    "step_response",
+]
 
 
 @dataclass(frozen=True)
@@ -119,3 +126,44 @@ def identify_inner_loop(
         tau_xy, res = _fit_lag(step_response(0, params, limits, gains, dt, lead=lead), dt)
     tau_z, _ = _fit_lag(step_response(2, params, limits, gains, dt, seconds=0.1), dt)
     return InnerLoopModel(tau_xy, tau_z, res, tau_att)
+
+
+def hover_drag(params: CrazyflieParams, effects: Effects | None) -> tuple[float, float]:
+    """The plant's rotor drag linearised at hover, (horizontal, vertical) in 1/s: the drag
+    force C sum_i omega_i v of :func:`swarmdes.sim.dynamics.drag_forces` at the hover
+    rotor rates, divided by the mass (0 if the plant models no drag)."""
+    if effects is None or not effects.drag:
+        return 0.0, 0.0
+    omega = 4.0 * params.hover_rpm * 2.0 * math.pi / 60.0
+    return params.drag_coeff_xy * omega / params.mass, params.drag_coeff_z * omega / params.mass
+
+
+@dataclass(frozen=True)
+class PlantResponse:
+    """How a plant realises a commanded acceleration, as the MPC predicts it: a
+    first-order lag ``lag_s`` (s) on the horizontal axes and linear drags ``drag_xy``,
+    ``drag_z`` (1/s). The kinematic twin of the rigid body flies exactly this
+    (:class:`swarmdes.sim.backends.kinematic.TwinBackend`)."""
+
+    lag_s: float = 0.0
+    drag_xy: float = 0.0
+    drag_z: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def rigid_body_response(
+    params: CrazyflieParams | None = None,
+    limits: FlightLimits | None = None,
+    gains: AttitudeGains | None = None,
+    dt: float = 1.0 / 240.0,
+    effects: Effects | None = None,
+) -> PlantResponse:
+    """The rigid body's response (PyBullet's plant with ``effects``, default: its
+    default effects): the lag identified by :func:`identify_inner_loop` behind the
+    attitude loop and lead filter, and :func:`hover_drag`."""
+    params = params or CrazyflieParams()
+    inner = identify_inner_loop(params, limits, gains, dt)
+    drag_xy, drag_z = hover_drag(params, Effects() if effects is None else effects)
+    return PlantResponse(inner.tau_xy, drag_xy, drag_z)

@@ -52,7 +52,7 @@ from ...foundation.extras import missing_extra, require
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError, check_positive
 from .base import Controller, Output
 from .catalogue import CONTROL_RATE
-from .inner_model import identify_inner_loop
+from .inner_model import PlantResponse, hover_drag, identify_inner_loop
 from .qp import CondensedQP, build_condensed_qp
 from .state import Setpoints, SwarmState
 
@@ -209,16 +209,6 @@ def _silenced_stdout() -> Iterator[None]:
         os.close(saved)
 
 
-def _hover_drag(params: CrazyflieParams, effects: Effects | None) -> tuple[float, float]:
-    """The plant's rotor drag linearised at hover, (horizontal, vertical) in 1/s: the drag
-    force C sum_i omega_i v of :func:`swarmdes.sim.dynamics.drag_forces` at the hover
-    rotor rates, divided by the mass (0 if the plant models no drag)."""
-    if effects is None or not effects.drag:
-        return 0.0, 0.0
-    omega = 4.0 * params.hover_rpm * 2.0 * math.pi / 60.0
-    return params.drag_coeff_xy * omega / params.mass, params.drag_coeff_z * omega / params.mass
-
-
 class _Group:
     """The instances (drone, axis) that share one condensed QP, with their bounds.
 
@@ -272,6 +262,7 @@ class MPCController(Controller):
         attitude_gains: AttitudeGains | None = None,
         dt: float = 1.0 / CONTROL_RATE,
         plant_effects: Effects | None = None,
+        plant_response: PlantResponse | None = None,
     ) -> None:
         super().__init__(
             output=output, params=params, limits=limits, attitude_gains=attitude_gains, dt=dt
@@ -291,14 +282,21 @@ class MPCController(Controller):
         #: The inner loop's identified lags (None: predicting the plain double integrator).
         self.inner: Any = None
         self.qp_lagged: CondensedQP | None = None
-        if output == "rpm" and self.config.inner_model == "identified":
-            gains = self.attitude.gains if self.attitude is not None else None
-            self.inner = identify_inner_loop(self.params, self.limits, gains, self.dt)
-            drag_xy, drag_z = _hover_drag(self.params, plant_effects)
-            if self.inner.tau_xy > 0.0 or drag_xy > 0.0 or drag_z > 0.0:
-                self.qp_lagged = build_condensed_qp(self.config, self.inner.tau_xy, drag_xy)
-                if drag_z > 0.0:
-                    self.qp = build_condensed_qp(self.config, 0.0, drag_z)
+        #: What the prediction model includes of the plant's response (None: nothing).
+        self.response: PlantResponse | None = None
+        if self.config.inner_model == "identified":
+            if output == "rpm":
+                gains = self.attitude.gains if self.attitude is not None else None
+                self.inner = identify_inner_loop(self.params, self.limits, gains, self.dt)
+                drag_xy, drag_z = hover_drag(self.params, plant_effects)
+                self.response = PlantResponse(self.inner.tau_xy, drag_xy, drag_z)
+            else:  # an acceleration plant that says how it responds (the twin)
+                self.response = plant_response
+        r = self.response
+        if r is not None and (r.lag_s > 0.0 or r.drag_xy > 0.0 or r.drag_z > 0.0):
+            self.qp_lagged = build_condensed_qp(self.config, r.lag_s, r.drag_xy)
+            if r.drag_z > 0.0:
+                self.qp = build_condensed_qp(self.config, 0.0, r.drag_z)
         self._groups: list[_Group] = []
         self._tick = 0
         self._held = np.zeros((0, 3))
@@ -604,6 +602,7 @@ class MPCController(Controller):
                 else math.nan,
                 "max_violation": self.max_violation,
                 "inner_model": None if self.inner is None else self.inner.to_dict(),
+                "plant_response": None if self.response is None else self.response.to_dict(),
             }
         )
         return out
