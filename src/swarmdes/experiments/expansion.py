@@ -31,6 +31,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ..des.errors import ModelError
+from ..foundation.validation import shown
 from ..mission.grid import MapSpec
 from .campaign_spec import CampaignSpec
 from .estimates import draw_losses, generate_estimate
@@ -332,7 +333,7 @@ def _describe(changes: Mapping[str, Any], other: Sequence[str]) -> str:
     ]
     for key in ("lost_drone", "fault_time_s", "seed", "backend", "controller", *other):
         if key in changes:
-            parts.append(f"{key}={changes[key]!r}")
+            parts.append(f"{key}={shown(changes[key])}")
     return " ".join(parts)
 
 
