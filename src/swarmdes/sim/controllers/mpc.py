@@ -318,7 +318,9 @@ class MPCController(Controller):
         return opts
 
     def _batch_function(self, group: _Group, m: int) -> Any:
-        """CasADi function (g, lba, uba, lbx, ubx, x0) -> U, each (horizon, m), built once per m."""
+        """CasADi function of the stacked (g, lba, uba, lbx, ubx, x0) -> U: one (6 horizon,
+        m) input, U (horizon, m); built once per m. One input rather than six: each NumPy
+        argument costs CasADi a conversion of its own, most of a small solve's call."""
         if m in group.functions:
             return group.functions[m]
         ca = self._casadi
@@ -327,7 +329,8 @@ class MPCController(Controller):
         a_dm = ca.sparsify(ca.DM(group.qp.constraint))
         opts = self._options()
         quiet = _silenced_stdout if self.config.solver == "qpoases" else contextlib.nullcontext
-        args = [ca.MX.sym(s, n, m) for s in ("g", "lba", "uba", "lbx", "ubx", "x0")]
+        stacked = ca.MX.sym("qp", 6 * n, m)
+        args = [stacked[k * n : (k + 1) * n, :] for k in range(6)]
         g, lba, uba, lbx, ubx, x0 = args
         tag = group.tag
         with quiet():
@@ -386,11 +389,11 @@ class MPCController(Controller):
                         )
                         outs.append(r["x"])
                     out = ca.horzcat(*outs)
-            fn = ca.Function(f"mpc{tag}_batch_{m}", args, [out])
+            fn = ca.Function(f"mpc{tag}_batch_{m}", [stacked], [out])
             # Solver memories (and qpOASES' banner) are created on the first call: make
             # it here, on a trivially feasible problem, while stdout is silenced.
             zero = np.zeros((n, m))
-            fn(zero, zero - 1.0, zero + 1.0, zero - 1.0, zero + 1.0, zero)
+            fn(np.vstack([zero, zero - 1.0, zero + 1.0, zero - 1.0, zero + 1.0, zero]))
         group.functions[m] = fn
         return fn
 
@@ -515,7 +518,7 @@ class MPCController(Controller):
         warm = np.vstack([group.plan[1:], group.plan[-1:]])
         if solve_cols is None or solve_cols.size > m // 2:
             fn = self._batch_function(group, m)
-            u = np.asarray(fn(g, lba, uba, group.lbx, group.ubx, warm))
+            u = np.asarray(fn(np.vstack([g, lba, uba, group.lbx, group.ubx, warm])))
             self.n_qp_instances += m
         else:
             assert u_free is not None
@@ -554,16 +557,17 @@ class MPCController(Controller):
             part = a[:, cols]
             return part if not pad else np.hstack([part, np.full((n, pad), fill)])
 
-        out = np.asarray(
-            fn(
+        stacked = np.vstack(
+            [
                 take(g, 0.0),
                 take(lba, -1.0),
                 take(uba, 1.0),
                 take(group.lbx, -1.0),
                 take(group.ubx, 1.0),
                 take(warm, 0.0),
-            )
+            ]
         )
+        out = np.asarray(fn(stacked))
         return out[:, :k]
 
     def _violation(
