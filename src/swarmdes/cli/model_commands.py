@@ -141,6 +141,7 @@ def _cmd_compose(args: argparse.Namespace) -> int:
     from ..des.automaton import Automaton
     from ..des.compose import product
     from ..des.formats import write_model
+    from ..des.formats.limits import default_limits
     from ..des.nondeterministic import as_nondeterministic, nd_product
 
     check_output(args.output, model=True)  # reject a bad output name before the work
@@ -155,10 +156,12 @@ def _cmd_compose(args: argparse.Namespace) -> int:
         result = product(*deterministic, name=args.name).relabel()
     else:
         # the product of nondeterministic automata is defined without determinizing
-        # (Cassandras & Lafortune 2008, Sec. 2.3.2); it is written as one
+        # (Cassandras & Lafortune 2008, Sec. 2.3.2); it is written as one, and each
+        # partial product is held to the model-file limits (SWARMDES_MAX_STATES, ...)
+        limits = default_limits()
         nd = as_nondeterministic(models[0])
         for other in models[1:]:
-            nd = nd_product(nd, other)
+            nd = nd_product(nd, other, max_states=limits.states, max_transitions=limits.transitions)
         name = args.name or "||".join(a.name for a in models)
         result = dataclasses.replace(nd, name=name).relabel()
     write_model(result, args.output)
@@ -192,13 +195,19 @@ def _register_compose(sub: Subparsers) -> None:
 
 def _determinized(model: Model) -> Automaton:
     """``model`` itself if deterministic, else its subset construction with the same
-    name and string states (``{q1,q2}``)."""
+    name and string states (``{q1,q2}``), held to the model-file limits (the subset
+    construction of ``n`` states can have ``2^n``: docs/limits.md)."""
     from ..des.automaton import Automaton
+    from ..des.formats.limits import default_limits
     from ..des.nondeterministic import determinize
 
     if isinstance(model, Automaton):
         return model
-    return determinize(model, name=model.name).relabel()
+    limits = default_limits()
+    det = determinize(
+        model, name=model.name, max_states=limits.states, max_transitions=limits.transitions
+    )
+    return det.relabel()
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:

@@ -20,6 +20,7 @@ first state where determinism fails.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -28,11 +29,11 @@ from typing import Any
 from .automaton import Automaton, State, Transition, _flat_name
 from .errors import ModelError
 from .events import Event, merge_alphabets
-from .exploration import explore
 from .reach import trim
 
 __all__ = [
     "NondeterministicAutomaton",
+    "ConstructionTooLarge",
     "as_nondeterministic",
     "require_deterministic",
     "determinize",
@@ -47,6 +48,59 @@ __all__ = [
 
 def _text(state: State) -> str:
     return state if isinstance(state, str) else repr(state)
+
+
+#: How many states a reason of :meth:`NondeterministicAutomaton.nondeterminism` names:
+#: a file with 100 000 initial states must not give a 100 000-name error line.
+_NAMED = 5
+
+
+def _listed(states: Iterable[State]) -> str:
+    """Up to :data:`_NAMED` state names, then ``...`` and the count."""
+    names = [_text(s) for s in states]
+    if len(names) <= _NAMED:
+        return ", ".join(names)
+    return f"{', '.join(names[:_NAMED])}, ... ({len(names)} in all)"
+
+
+class ConstructionTooLarge(ModelError):
+    """:func:`determinize` or :func:`nd_product` passed its ``max_states`` or
+    ``max_transitions``: the result would be larger than the caller allows (the subset
+    construction can have ``2^n`` states for ``n``, Cassandras & Lafortune 2008,
+    Sec. 2.3.4). ``operation``, ``model``, ``what`` (``"states"`` or
+    ``"transitions"``) and ``limit`` say which; the message is one line."""
+
+    def __init__(self, operation: str, model: str, what: str, limit: int, hint: str) -> None:
+        self.operation = operation
+        self.model = model
+        self.what = what
+        self.limit = limit
+        super().__init__(f"{operation} of {model} too large: it passed {limit:,} {what}; {hint}")
+
+
+class _Budget:
+    """Counts what a construction builds against its limits (``None``: unbounded)."""
+
+    def __init__(
+        self, operation: str, model: str, max_states: int | None, max_transitions: int | None
+    ) -> None:
+        self.operation, self.model = operation, model
+        self.max_states, self.max_transitions = max_states, max_transitions
+
+    def check(self, states: int, transitions: int) -> None:
+        for what, count, limit in (
+            ("states", states, self.max_states),
+            ("transitions", transitions, self.max_transitions),
+        ):
+            if limit is not None and count > limit:
+                raise ConstructionTooLarge(
+                    self.operation,
+                    self.model,
+                    what,
+                    limit,
+                    f"raise the limit with max_{what}=N (the command line: "
+                    f"SWARMDES_MAX_{what.upper()}=N)",
+                )
 
 
 @dataclass(frozen=True, eq=False)
@@ -143,7 +197,7 @@ class NondeterministicAutomaton:
         joined by ``"; "``."""
         reasons = []
         if len(self.initials) > 1:
-            names = ", ".join(sorted(_text(s) for s in self.initials))
+            names = _listed(sorted(self.initials, key=_text))
             reasons.append(f"{len(self.initials)} initial states ({names})")
         elif not self.initials and self.states:
             reasons.append("no initial state")
@@ -156,7 +210,7 @@ class NondeterministicAutomaton:
                 if len(targets) > 1:
                     return [
                         f"state {_text(s)} has {len(targets)} transitions on {ev!r} "
-                        f"(to {', '.join(_text(t) for t in targets)})"
+                        f"(to {_listed(targets)})"
                     ]
         return []
 
@@ -266,30 +320,50 @@ def determinize(
     model: Automaton | NondeterministicAutomaton,
     hidden: Iterable[str] = (),
     name: str | None = None,
+    *,
+    max_states: int | None = None,
+    max_transitions: int | None = None,
 ) -> Automaton:
     """The subset construction: a deterministic automaton with ``L`` and ``L_m`` of
     ``model`` (projected onto the events not in ``hidden``, which are erased).
 
     States are frozensets of ``model``'s states (relabel for files); a state is
-    marked when it holds a marked state. Cassandras & Lafortune 2008, Sec. 2.3.4."""
+    marked when it holds a marked state. Cassandras & Lafortune 2008, Sec. 2.3.4.
+    The construction can have ``2^n`` states for ``n`` (the same section): past
+    ``max_states`` states or ``max_transitions`` transitions it stops with
+    :class:`ConstructionTooLarge` (``None``: no limit)."""
     nd = as_nondeterministic(model)
     erased = frozenset(hidden)
     kept = tuple(e for e in nd.events if e.name not in erased)
     label = name or f"det({nd.name})"
     if not nd.initials:
         return Automaton.empty(label, kept)
+    budget = _Budget("determinize", nd.name, max_states, max_transitions)
+    rank = {e.name: k for k, e in enumerate(kept)}
     start = _closure(nd, nd.initials, erased)
-
-    def successors(block: frozenset[State]) -> Iterable[tuple[str, frozenset[State]]]:
-        for e in kept:
-            targets = {t for s in block for t in nd.successors(s, e.name)}
-            if targets:
-                yield e.name, _closure(nd, targets, erased)
-
-    result = explore(start, successors)
-    trans = tuple((s, ev, t) for s in result.order for ev, t in result.edges[s])
-    marked = frozenset(b for b in result.order if b & nd.marked)
-    return Automaton(label, result.order, kept, trans, start, marked)
+    order: list[frozenset[State]] = [start]
+    seen = {start}
+    queue = deque(order)
+    trans: list[Transition] = []
+    while queue:
+        block = queue.popleft()
+        # the events enabled in the block, from its states' own transitions: a
+        # block costs what leaves it, not the whole alphabet
+        targets: dict[str, set[State]] = {}
+        for s in block:
+            for ev, dsts in nd.enabled(s).items():
+                if ev in rank:
+                    targets.setdefault(ev, set()).update(dsts)
+        for ev in sorted(targets, key=rank.__getitem__):
+            nxt = _closure(nd, targets[ev], erased) if erased else frozenset(targets[ev])
+            trans.append((block, ev, nxt))
+            if nxt not in seen:
+                seen.add(nxt)
+                order.append(nxt)
+                queue.append(nxt)
+        budget.check(len(order), len(trans))
+    marked = frozenset(b for b in order if b & nd.marked)
+    return Automaton(label, tuple(order), kept, tuple(trans), start, marked)
 
 
 def nd_projection(
@@ -318,23 +392,37 @@ def nd_projection(
 
 
 def nd_product(
-    a: Automaton | NondeterministicAutomaton, b: Automaton | NondeterministicAutomaton
+    a: Automaton | NondeterministicAutomaton,
+    b: Automaton | NondeterministicAutomaton,
+    *,
+    max_states: int | None = None,
+    max_transitions: int | None = None,
 ) -> NondeterministicAutomaton:
     """The synchronous product (shared events together, the others interleaved),
-    reachable part, states as pairs. Sec. 2.3.2."""
+    reachable part, states as pairs. Sec. 2.3.2. Past ``max_states`` states or
+    ``max_transitions`` transitions it stops with :class:`ConstructionTooLarge`
+    (``None``: no limit)."""
     x, y = as_nondeterministic(a), as_nondeterministic(b)
     events = merge_alphabets([x.events, y.events])
+    rank = {e.name: k for k, e in enumerate(events)}
     in_x, in_y = set(x.event_names), set(y.event_names)
+    budget = _Budget("nd_product", f"{x.name}||{y.name}", max_states, max_transitions)
     starts = [(p, q) for p in x.states if p in x.initials for q in y.states if q in y.initials]
     seen: dict[tuple[State, State], None] = dict.fromkeys(starts)
+    budget.check(len(seen), 0)
     stack = list(starts)
     trans: list[Transition] = []
     while stack:
         p, q = stack.pop()
-        for e in events:
-            ev = e.name
-            left = x.successors(p, ev) if ev in in_x else (p,)
-            right = y.successors(q, ev) if ev in in_y else (q,)
+        px, qy = x.enabled(p), y.enabled(q)
+        # the events that can occur here: enabled in p (and in q when shared), or
+        # private to y and enabled in q; in alphabet order, as the whole alphabet
+        # would give them, at the cost of what is enabled
+        names = [ev for ev in px if ev not in in_y or ev in qy]
+        names += [ev for ev in qy if ev not in in_x]
+        for ev in sorted(names, key=rank.__getitem__):
+            left = px[ev] if ev in in_x else (p,)
+            right = qy[ev] if ev in in_y else (q,)
             for p2 in left:
                 for q2 in right:
                     nxt = (p2, q2)
@@ -342,6 +430,7 @@ def nd_product(
                     if nxt not in seen:
                         seen[nxt] = None
                         stack.append(nxt)
+        budget.check(len(seen), len(trans))
     states = tuple(seen)
     marked = frozenset(s for s in states if s[0] in x.marked and s[1] in y.marked)
     return NondeterministicAutomaton(

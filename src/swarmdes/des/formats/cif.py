@@ -46,7 +46,10 @@ CIF automata may be nondeterministic, and :func:`read_cif_nd` reads them as
 :func:`read_cif` returns deterministic :class:`~swarmdes.des.Automaton` s, as the
 other formats' plain readers do, and refuses each of the three with a one-line
 :class:`FormatError` naming the line and pointing to :func:`read_cif_nd`. An edge
-listed twice (same location, event and target) is refused by both readers.
+listed twice (same location, event and target) is refused by both readers, and so is
+an automaton name declared twice. As in CIF, an event may be declared after the
+automata that use it. The file is held to the readers' limits (its states, edges and
+events: :mod:`.limits`; ``limits=``).
 
 Component kinds map to those of ``.wmod``: ``plant`` = PLANT, ``requirement`` = SPEC,
 ``supervisor`` = SUPERVISOR.
@@ -56,6 +59,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeAlias
 
@@ -64,6 +68,7 @@ from ..errors import FormatError, ModelError
 from ..events import Event
 from ..nondeterministic import NondeterministicAutomaton, as_nondeterministic
 from ._io import PathLike, atomic_write_text, read_text, string_states
+from .limits import ReadLimits, default_limits
 
 __all__ = [
     "CIF_KINDS",
@@ -194,14 +199,32 @@ def write_cif(path: PathLike, components: Sequence[tuple[str, Model]]) -> None:
     atomic_write_text(path, cif_text(components, path))
 
 
+@dataclass
+class _Parsed:
+    """An automaton as read, before its events are resolved (they may be declared
+    further down the file)."""
+
+    name: str
+    states: list[str] = field(default_factory=list)
+    alphabet: list[tuple[str, int]] = field(default_factory=list)
+    pending: list[tuple[str, str, str | None, int]] = field(default_factory=list)
+    initial: dict[str, int] = field(default_factory=dict)  # location -> its 'initial;' line
+    marked: set[str] = field(default_factory=set)
+    end_line: int = 1
+
+
 class _Reader:
     """Tokens of CIF text and the automata they declare. With ``nondeterministic``
     false, several initial locations, none, or two targets for one location and
     event are refused, naming the line and :func:`read_cif_nd`."""
 
-    def __init__(self, text: str, where: str | None, nondeterministic: bool) -> None:
+    def __init__(
+        self, text: str, where: str | None, nondeterministic: bool, limits: ReadLimits | None
+    ) -> None:
         self.where = where
         self.nondeterministic = nondeterministic
+        self.limits = default_limits() if limits is None else limits
+        self.states = self.transitions = 0
         self.tokens: list[tuple[str, int]] = []
         line = 1
         for m in _TOKEN.finditer(text):
@@ -258,7 +281,8 @@ class _Reader:
 
     def read(self) -> list[tuple[str, NondeterministicAutomaton]]:
         events: dict[str, Event] = {}
-        out: list[tuple[str, NondeterministicAutomaton]] = []
+        parsed: list[tuple[str, _Parsed]] = []
+        names: dict[str, int] = {}  # automaton name -> line of its declaration
         while self.peek()[0]:
             tok, line = self.next()
             if tok in ("controllable", "uncontrollable", "event"):
@@ -266,33 +290,41 @@ class _Reader:
                     if name in events:
                         raise FormatError(f"event {name!r} is declared twice", self.where, line)
                     events[name] = Event(name, tok == "controllable")
+                self.limits.check("events", len(events), self.where, line)
             elif tok in _FROM_CIF:
                 self.expect("automaton")
-                out.append((_FROM_CIF[tok], self.automaton(events)))
+                automaton = self.automaton()
+                if automaton.name in names:
+                    raise FormatError(
+                        f"automaton {automaton.name!r} is declared twice (first at line "
+                        f"{names[automaton.name]})",
+                        self.where,
+                        line,
+                    )
+                names[automaton.name] = line
+                parsed.append((_FROM_CIF[tok], automaton))
             else:
                 raise self.unsupported(tok, line)
-        return out
+        # CIF declarations may come in any order: an automaton may use an event
+        # declared further down, so the edges are resolved once the file is read
+        return [(kind, self.finish(p, events)) for kind, p in parsed]
 
-    def automaton(self, events: dict[str, Event]) -> NondeterministicAutomaton:
+    def automaton(self) -> _Parsed:
         name = self.ident("an automaton name")
         self.expect(":")
-        alphabet: list[tuple[str, int]] = []
-        states: list[str] = []
-        pending: list[tuple[str, str, str | None, int]] = []
-        initial: dict[str, int] = {}  # location -> line of its first 'initial;'
-        marked: set[str] = set()
+        p = _Parsed(name)
         current: str | None = None
         while True:
             tok, line = self.next()
             if tok == "end":
                 break
             if tok == "alphabet":
-                alphabet += [(ev, line) for ev in self.names("an event name")]
+                p.alphabet += [(ev, line) for ev in self.names("an event name")]
             elif tok == "location":
                 current = self.ident("a location name") if self.peek()[0] not in (":", ";") else "l"
-                if current in states:
+                if current in p.states:
                     raise FormatError(f"location {current!r} is listed twice", self.where, line)
-                states.append(current)
+                p.states.append(current)
                 if self.next()[0] == ";":
                     continue
             elif current is None:
@@ -300,9 +332,9 @@ class _Reader:
             elif tok in ("initial", "marked"):
                 self.expect(";")
                 if tok == "marked":
-                    marked.add(current)
+                    p.marked.add(current)
                 else:  # 'initial;' twice in a location says it once
-                    initial.setdefault(current, line)
+                    p.initial.setdefault(current, line)
             elif tok == "edge":
                 labels = [self.ident("an event name")]
                 while self.peek()[0] == ",":
@@ -315,24 +347,35 @@ class _Reader:
                     nxt, nline = self.next()
                 if nxt != ";":
                     raise self.unsupported(nxt, nline)
-                pending += [(current, ev, target, line) for ev in labels]
+                p.pending += [(current, ev, target, line) for ev in labels]
             else:
                 raise self.unsupported(tok or "end of file", line)
-        trans = self.edges(name, states, events, pending)
-        for ev, aline in alphabet:
+        p.end_line = line
+        return p
+
+    def finish(self, p: _Parsed, events: dict[str, Event]) -> NondeterministicAutomaton:
+        """The automaton ``p`` read, its edges and alphabet resolved against ``events``
+        (every event of the file)."""
+        # the file's automata together, as the other readers count a file
+        self.states += len(p.states)
+        self.transitions += len(p.pending)
+        self.limits.check("states", self.states, self.where, p.end_line)
+        self.limits.check("transitions", self.transitions, self.where, p.end_line)
+        trans = self.edges(p.name, p.states, events, p.pending)
+        for ev, aline in p.alphabet:
             if ev not in events:
                 raise FormatError(f"alphabet event {ev!r} is not declared", self.where, aline)
         if not self.nondeterministic:
-            self.check_initial(name, states, initial, line)
-        names = list(dict.fromkeys([ev for ev, _ in alphabet] + [ev for _, ev, _ in trans]))
+            self.check_initial(p.name, p.states, p.initial, p.end_line)
+        names = list(dict.fromkeys([ev for ev, _ in p.alphabet] + [ev for _, ev, _ in trans]))
         try:
             return NondeterministicAutomaton(
-                name,
-                tuple(states),
+                p.name,
+                tuple(p.states),
                 tuple(events[e] for e in names),
                 tuple(trans),
-                frozenset(initial),
-                frozenset(marked),
+                frozenset(p.initial),
+                frozenset(p.marked),
             )
         except ModelError as err:  # defensive: the checks above should catch all
             raise FormatError(str(err), self.where, None) from None
@@ -396,27 +439,33 @@ class _Reader:
             )
 
 
-def parse_cif(text: str, path: PathLike | None = None) -> list[tuple[str, Automaton]]:
+def parse_cif(
+    text: str, path: PathLike | None = None, limits: ReadLimits | None = None
+) -> list[tuple[str, Automaton]]:
     """The automata of CIF ``text`` as ``(kind, automaton)``; a nondeterministic one
     is a :class:`FormatError` naming the line (:func:`parse_cif_nd` reads it)."""
-    reader = _Reader(text, None if path is None else str(path), nondeterministic=False)
+    where = None if path is None else str(path)
+    reader = _Reader(text, where, nondeterministic=False, limits=limits)
     return [(kind, nd.to_automaton("read_cif")) for kind, nd in reader.read()]
 
 
 def parse_cif_nd(
-    text: str, path: PathLike | None = None
+    text: str, path: PathLike | None = None, limits: ReadLimits | None = None
 ) -> list[tuple[str, NondeterministicAutomaton]]:
     """The automata of CIF ``text`` as ``(kind, automaton)``, nondeterministic ones
     included: several or no ``initial;`` locations, several edges of a location with
     one event to different locations."""
-    return _Reader(text, None if path is None else str(path), nondeterministic=True).read()
+    where = None if path is None else str(path)
+    return _Reader(text, where, nondeterministic=True, limits=limits).read()
 
 
-def read_cif(path: PathLike) -> list[tuple[str, Automaton]]:
+def read_cif(path: PathLike, limits: ReadLimits | None = None) -> list[tuple[str, Automaton]]:
     """Read the automata of a ``.cif`` file (each deterministic)."""
-    return parse_cif(read_text(path), Path(path))
+    return parse_cif(read_text(path), Path(path), limits)
 
 
-def read_cif_nd(path: PathLike) -> list[tuple[str, NondeterministicAutomaton]]:
+def read_cif_nd(
+    path: PathLike, limits: ReadLimits | None = None
+) -> list[tuple[str, NondeterministicAutomaton]]:
     """Read the automata of a ``.cif`` file as :class:`NondeterministicAutomaton` s."""
-    return parse_cif_nd(read_text(path), Path(path))
+    return parse_cif_nd(read_text(path), Path(path), limits)
