@@ -202,7 +202,7 @@ def _determinized(model: Model) -> Automaton:
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
-    from ..des.formats import format_of, write_model, write_wmod
+    from ..des.formats import format_of, write_components, write_model
 
     check_output(args.output, model=True)
     out_fmt = format_of(args.output, writing=True)
@@ -210,7 +210,7 @@ def _cmd_convert(args: argparse.Namespace) -> int:
     if args.determinize:
         comps = [(k, _determinized(a)) for k, a in comps]
     if out_fmt == ".wmod":  # every component, nondeterministic ones too
-        write_wmod(args.output, [(k or "PLANT", a) for k, a in comps])
+        write_components(args.output, [(k or "PLANT", a) for k, a in comps])
     elif len(comps) != 1:
         names = ", ".join(a.name for _, a in comps)
         raise UsageError(

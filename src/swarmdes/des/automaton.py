@@ -48,8 +48,9 @@ class Automaton:
         state), ``"event"`` (by event name), ``"transition"`` and ``"probability"``
         (by triple). Examples are libFAUDES flags such as ``+QYp+`` and the
         probability column of a stochastic ``.fsm``. Kept by ``replace``,
-        ``relabel`` and the formats that can hold them (docs/formats.md);
-        algorithms drop them. Not part of equality.
+        ``relabel`` and the formats that can hold them (docs/formats.md; writing
+        to one that cannot warns, naming them); algorithms drop them. Not part of
+        equality.
 
     Raises
     ------
@@ -320,17 +321,6 @@ class Automaton:
             mapping = {s: label(s) for s in self.states}
             if len(set(mapping.values())) != len(mapping):
                 raise ModelError(f"{self.name}: relabelling merges two states")
-        attributes: dict[str, Mapping[Any, str]] = dict(self.attributes)
-        if "state" in attributes:
-            attributes["state"] = {
-                mapping[s]: v for s, v in attributes["state"].items() if s in mapping
-            }
-        if "transition" in attributes:
-            attributes["transition"] = {
-                (mapping[s], e, mapping[t]): v
-                for (s, e, t), v in attributes["transition"].items()
-                if s in mapping and t in mapping
-            }
         return Automaton(
             self.name,
             tuple(mapping[s] for s in self.states),
@@ -338,12 +328,35 @@ class Automaton:
             tuple((mapping[s], e, mapping[t]) for s, e, t in self.transitions),
             None if self.initial is None else mapping[self.initial],
             frozenset(mapping[m] for m in self.marked),
-            attributes,
+            _relabel_attributes(self.attributes, mapping),
         )
 
     def with_events(self, events: Iterable[Event]) -> Automaton:
         """The same automaton over a larger alphabet (events must cover the used ones)."""
         return self.replace(events=tuple(events))
+
+
+#: The attribute kinds keyed by a ``(source, event, target)`` triple.
+_BY_TRIPLE = ("transition", "probability")
+
+
+def _relabel_attributes(
+    attributes: Mapping[str, Mapping[Any, str]], mapping: Mapping[State, State]
+) -> dict[str, Mapping[Any, str]]:
+    """``attributes`` with their states renamed by ``mapping``: ``"state"`` by state,
+    ``"transition"`` and ``"probability"`` by triple (entries of states not in
+    ``mapping`` dropped); other kinds (by event name, or unknown) as they are."""
+    out: dict[str, Mapping[Any, str]] = dict(attributes)
+    if "state" in out:
+        out["state"] = {mapping[s]: v for s, v in out["state"].items() if s in mapping}
+    for kind in _BY_TRIPLE:
+        if kind in out:
+            out[kind] = {
+                (mapping[s], e, mapping[t]): v
+                for (s, e, t), v in out[kind].items()
+                if s in mapping and t in mapping
+            }
+    return out
 
 
 def _flat_name(state: State) -> str:

@@ -181,7 +181,10 @@ class NondeterministicAutomaton:
         """States renamed to strings as :meth:`Automaton.relabel` names them: a pair
         ``(a, b)`` becomes ``"a.b"`` (the nested pairs of repeated :func:`nd_product`
         flattened), a frozenset ``{a, b}`` becomes ``"{a,b}"``; numbered ``"0".."n-1"``
-        if two would collide."""
+        if two would collide. The attributes follow their states, as
+        :meth:`Automaton.relabel` keeps them."""
+        from .automaton import _relabel_attributes
+
         names = {s: _flat_name(s) for s in self.states}
         if len(set(names.values())) != len(names):
             names = {s: str(i) for i, s in enumerate(self.states)}
@@ -192,6 +195,7 @@ class NondeterministicAutomaton:
             tuple((names[a], e, names[b]) for a, e, b in self.transitions),
             frozenset(names[s] for s in self.initials),
             frozenset(names[s] for s in self.marked),
+            _relabel_attributes(self.attributes, names),
         )
 
     def __repr__(self) -> str:

@@ -3,8 +3,10 @@ Eclipse ESCET CIF ``.cif``, swarmdes JSON, and DOT (write-only).
 
 :func:`read_model` and :func:`write_model` pick the format by the file extension.
 Every malformed input raises :class:`~swarmdes.des.FormatError` whose ``str`` is
-``FILE:LINE: message``; every write is atomic. See docs/formats.md for the mapping
-of each format and the JSON schema.
+``FILE:LINE: message``; every write is atomic. :func:`write_model` and
+:func:`write_components` warn (one :class:`~swarmdes.des.errors.FormatWarning` per
+file) about what the format cannot hold, as :func:`~swarmdes.des.formats.losses.losses`
+lists it. See docs/formats.md for the mapping of each format and the JSON schema.
 
 Pictures (SVG/PNG) are made by :func:`swarmdes.des.formats.draw.draw`, imported
 lazily because PNG output needs matplotlib (the ``report`` extra).
@@ -21,6 +23,7 @@ from ..automaton import Automaton, State
 from ..errors import FormatError
 from ..nondeterministic import NondeterministicAutomaton, as_nondeterministic
 from ._io import PathLike
+from .losses import losses, module_losses, warn_losses
 
 if TYPE_CHECKING:
     from .cif import cif_text, parse_cif, parse_cif_nd, read_cif, read_cif_nd, write_cif
@@ -56,6 +59,8 @@ __all__ = [
     "read_model",
     "read_single",
     "write_model",
+    "write_components",
+    "losses",
     "read_components",
     "read_components_any",
     "read_single_any",
@@ -297,14 +302,58 @@ def write_model(automaton: Automaton | NondeterministicAutomaton, path: PathLike
     ``.gen``, ``.json``, ``.cif``, ``.dot`` (one arrow per initial state), ``.wmod``
     (at least one initial state while it has states) and ``.fsm`` (exactly one);
     where the format cannot hold it, a :class:`FormatError` names the format.
+
+    What the format cannot hold of ``automaton`` (attributes, observability in
+    ``.cif``, the name in ``.fsm``, ...: :func:`~swarmdes.des.formats.losses.losses`)
+    is left out, and one :class:`~swarmdes.des.errors.FormatWarning` naming the file
+    lists it once the file is written.
     """
     ext = format_of(path, writing=True)
+    found = losses(automaton, ext, path)
+    _write_one(automaton, path, ext)
+    warn_losses(found, path)
+
+
+def _write_one(automaton: Automaton | NondeterministicAutomaton, path: PathLike, ext: str) -> None:
     if ext == ".wmod":
         _function("write_wmod")(path, [("PLANT", automaton)])
     elif ext == ".cif":
         _function("write_cif")(path, [("PLANT", automaton)])
     else:
         _function(_WRITE[ext])(automaton, path)
+
+
+def write_components(
+    path: PathLike,
+    components: Sequence[tuple[str, Automaton | NondeterministicAutomaton]],
+    module_name: str | None = None,
+) -> None:
+    """Write ``components`` (``(kind, automaton)`` pairs) to ``path``: a ``.wmod``
+    module (:func:`write_wmod`; ``module_name`` as there, used by ``.wmod`` only) or
+    ``.cif`` text (:func:`~swarmdes.des.formats.cif.write_cif`) holding all of them;
+    the formats of one automaton take exactly one component (:func:`write_model`,
+    the kind unused), else a :class:`FormatError` names the format.
+
+    As :func:`write_model`, one :class:`~swarmdes.des.errors.FormatWarning` lists
+    what the format cannot hold (each item naming its component when there are
+    several), once the file is written.
+    """
+    ext = format_of(path, writing=True)
+    comps = list(components)
+    if ext not in _MODULE_READERS:
+        if len(comps) != 1:
+            raise FormatError(
+                f"{ext} holds one automaton, not {len(comps)}; write .wmod or .cif", str(path)
+            )
+        found = losses(comps[0][1], ext, path)
+        _write_one(comps[0][1], path, ext)
+    else:
+        found = module_losses(comps, ext)
+        if ext == ".wmod":
+            _function("write_wmod")(path, comps, module_name)
+        else:
+            _function("write_cif")(path, comps)
+    warn_losses(found, path)
 
 
 def model_summary(automaton: Automaton | NondeterministicAutomaton) -> dict[str, Any]:

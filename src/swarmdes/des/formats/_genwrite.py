@@ -91,7 +91,9 @@ def gen_text(automaton: Automaton | NondeterministicAutomaton, path: PathLike | 
         if raw.startswith("+"):  # extra flag letters kept from the file: one +...+
             extra, _, raw = raw[1:].partition("+")
             flags += extra
-        line = f"{_token(e.name)} +{flags}+" if flags else _token(e.name)
+        # an attribute right after the name would be read as the flags (a hex integer
+        # or a flag tag is one): an empty option string `++` keeps the default flags
+        line = f"{_token(e.name)} +{flags}+" if flags or raw.strip() else _token(e.name)
         out.append(f"{line} {raw.strip()}".rstrip())
     out += ["</Alphabet>", "", "<States>"]
     out += [f"{_token(str(s))} {st_attr.get(s, '')}".rstrip() for s in a.states]
