@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from .automaton import Automaton, State, Transition, _flat_name
+from .automaton import Automaton, State, Transition, _flat_name, _relabel_attributes
 from .errors import ModelError
 from .events import Event, merge_alphabets
 from .reach import trim
@@ -237,8 +237,6 @@ class NondeterministicAutomaton:
         flattened), a frozenset ``{a, b}`` becomes ``"{a,b}"``; numbered ``"0".."n-1"``
         if two would collide. The attributes follow their states, as
         :meth:`Automaton.relabel` keeps them."""
-        from .automaton import _relabel_attributes
-
         names = {s: _flat_name(s) for s in self.states}
         if len(set(names.values())) != len(names):
             names = {s: str(i) for i, s in enumerate(self.states)}
