@@ -1,11 +1,11 @@
 """Campaign files a user may get wrong (src/swarmdes/experiments/expansion.py): runs
 that repeat one scenario, ``campaign.max_runs`` passed, the seconds budget of the
 expansion. The messages are compared with docs/campaigns.md ("Bad input") and
-docs/limits.md ("Campaigns"). What the expansion does not do yet is marked
-``xfail(strict=True)`` with the finding as the reason."""
+docs/limits.md ("Campaigns"); each finding of the review keeps its test here."""
 
 from __future__ import annotations
 
+import io
 import re
 from pathlib import Path
 from typing import Any
@@ -49,7 +49,7 @@ def test_passing_max_runs_is_too_large_with_the_figures() -> None:
         expand(campaign({"seed": list(range(6))}, max_runs=5))
     assert str(err.value) == (
         "h.toml: the campaign is too large: it expands to more than campaign.max_runs = 5 "
-        "runs (6 counted over 1 estimates, 6 runs per start zone)"
+        "runs (6 counted over 1 estimate, 6 runs per start zone)"
     )
     with pytest.raises(
         ModelError, match=re.escape("it expands to 1000 runs, more than campaign.max_runs")
@@ -59,34 +59,32 @@ def test_passing_max_runs_is_too_large_with_the_figures() -> None:
         campaign({}, max_runs=0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: an estimate is a set of zones, but the expansion keys it as the "
-    "tuple written: [1, 2] and [2, 1] with the same start are two runs with two store "
-    "keys of one scenario (stored, run and reported twice), where [1, 2] twice is "
-    "refused. Fix: refuse a permutation of an earlier estimate as a value listed "
-    "twice (or key the estimate sorted)",
-)
 def test_an_estimate_listed_again_in_another_order_is_not_a_second_run() -> None:
-    spec = campaign({"estimate": [[1, 2], [2, 1]], "start": [1]})
-    refused: ModelError | None = None
-    try:
-        runs = expand(spec)
-    except ModelError as err:
-        refused = err
-    if refused is not None:
-        assert "twice" in str(refused)
-    else:
-        assert len({r.key for r in runs}) == 1
+    # docs/campaigns.md: an estimate is a set of zones, so a permutation is the value
+    # listed twice, refused naming both (as [1, 2] twice is)
+    with pytest.raises(ModelError) as err:
+        campaign({"estimate": [[1, 2], [2, 1]], "start": [1]})
+    assert str(err.value) == (
+        "h.toml: sweep.estimate lists [1, 2] twice: sweep.estimate[0] = [1, 2] and "
+        "sweep.estimate[1] = [2, 1] (an estimate is a set of zones)"
+    )
+    with pytest.raises(ModelError, match=re.escape("sweep.estimate[0] = [3, 1, 2] and")):
+        campaign({"estimate": [[3, 1, 2], [1, 6], [2, 3, 1]]})
+    # a zone twice in one estimate is the map's error, not a permutation
+    with pytest.raises(ModelError, match="zone 2 is listed twice in the estimate"):
+        expand(campaign({"estimate": [[1, 2], [2, 1, 2]]}))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: 'swarmdes campaign' expands the campaign three times (load_campaign "
-    "to validate, plan_campaign, run_campaign; --dry-run twice), each under its own "
-    "--max-expand-seconds budget: a file that takes 54 s to expand ran 1 min 41 s in "
-    "--dry-run under the documented 60 s budget. Fix: expand once and hand the runs on",
-)
+def test_a_generated_estimate_equal_to_a_listed_one_in_another_order_runs_once() -> None:
+    # the generated compact 2-zone estimate from zone 1 is (1, 2); listed as [2, 1]
+    # it is the same set of zones: one estimate, so one run per start zone
+    listed = campaign({"estimate": [[2, 1]], "estimate_sizes": [2], "seed": [0]})
+    runs = expand(listed)
+    assert [r.axes["estimate"] for r in runs] == ["2,1", "2,1"]
+    assert sorted(r.axes["start"] for r in runs) == [1, 2]
+    assert len({r.key for r in runs}) == 2
+
+
 def test_the_campaign_command_expands_the_campaign_once(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -113,3 +111,71 @@ def test_the_campaign_command_expands_the_campaign_once(
     )
     assert "2 runs" in capsys.readouterr().out
     assert calls == 1
+    # and once when it runs (the plan and the runs take the one expansion)
+    calls = 0
+    store = tmp_path / "s.db"
+    assert main(["campaign", "--spec", str(spec), "--store", str(store), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert calls == 1 and "campaign h: 2 runs in" in out and "0 errors" in out
+
+
+# --- wording ---------------------------------------------------------------------------
+
+
+def test_an_interrupted_campaign_bar_shows_the_fraction_done(tmp_path: Path) -> None:
+    from swarmdes.experiments.campaign import run_campaign
+
+    spec = campaign({"seed": [0, 1, 2, 3]})
+    stream = io.StringIO()
+    ran: list[str] = []
+
+    def interrupt_after_one(row: dict[str, Any]) -> None:
+        ran.append(row["key"])
+        if len(ran) == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_campaign(
+            spec,
+            tmp_path / "s.db",
+            workers=1,
+            progress=True,
+            stream=stream,
+            on_result=interrupt_after_one,
+        )
+    last = stream.getvalue().splitlines()[-1]
+    done = len(ran)
+    assert 1 <= done < 4 and last.endswith(", interrupted")
+    assert f" {100 * done // 4:3d}%" in last and "100%" not in last
+    assert f"{done}/4 runs (0 already stored)" in last
+
+
+def test_the_bar_finishes_full_unless_told_it_stopped_early() -> None:
+    from swarmdes.experiments.progress import TextProgress
+
+    for complete, shown_pct in ((True, "100%"), (False, " 45%")):
+        stream = io.StringIO()
+        bar = TextProgress("c", total=40, stream=stream, clock=lambda: 0.0)
+        bar.done = 18
+        bar.finish("18/40 runs", complete=complete)
+        assert f"] {shown_pct}" in stream.getvalue() and stream.getvalue().endswith("\n")
+
+
+def test_counts_of_one_are_singular() -> None:
+    from swarmdes.experiments.campaign import CampaignResult
+    from swarmdes.experiments.campaign_plan import CampaignPlan
+    from swarmdes.foundation.validation import counted
+
+    assert [counted(n, "run") for n in (0, 1, 2)] == ["0 runs", "1 run", "2 runs"]
+    assert counted(1, "query", "queries") + counted(3, "query", "queries") == "1 query3 queries"
+    one = CampaignResult("h", 1, 0, ran=1, ok=0, failed=0, errors=1, seconds=2.0)
+    assert one.to_text().startswith("campaign h: 1 run in 2.0 s") and "0 failed, 1 error" in (
+        one.to_text()
+    )
+    plan = CampaignPlan("h", 1, 1, 0, 1, 4.2, False)
+    assert plan.to_text("s.db") == (
+        "campaign h: 1 run, 0 already in s.db, 1 to run; about 4s on 1 worker "
+        "(4.2 s a run, from the example campaign)"
+    )
+    with pytest.raises(ModelError, match=re.escape("campaign.max_runs = 1 run (2 counted")):
+        expand(campaign({"seed": [0, 1]}, max_runs=1))

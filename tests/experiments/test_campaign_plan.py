@@ -40,7 +40,7 @@ def test_cli_prints_the_plan_before_starting(
     err = capsys.readouterr().err
     first = err.splitlines()[0]
     assert (
-        first.startswith("campaign tiny: 2 runs, 0 already in") and "about 8s on 1 workers" in first
+        first.startswith("campaign tiny: 2 runs, 0 already in") and "about 8s on 1 worker " in first
     )
     # once runs are stored, the estimate comes from their measured times
     assert main([*argv, "--dry-run"]) == 0

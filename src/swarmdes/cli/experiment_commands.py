@@ -10,6 +10,7 @@ import sys
 from typing import Any
 
 from ..foundation.errors import UsageError
+from ..foundation.validation import counted
 from ._common import CONTROLLERS, Subparsers, print_json, seed_arg
 from ._lazy import LazyOptions
 
@@ -108,7 +109,7 @@ def _register_reproduce(sub: Subparsers) -> None:
 def _cmd_campaign(args: argparse.Namespace) -> int:
     import os
 
-    from ..experiments.campaign import load_campaign, run_campaign
+    from ..experiments.campaign import load_campaign_runs, run_campaign
     from ..experiments.campaign_plan import plan_campaign
 
     if args.scheduler is not None and args.executor != "dask":
@@ -127,8 +128,10 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         from ..experiments.expansion import EXPANSION_MAX_SECONDS
 
         args.max_expand_seconds = EXPANSION_MAX_SECONDS
-    spec = load_campaign(args.spec, args.max_expand_seconds)  # validates every run first
-    plan = plan_campaign(spec, args.store, workers, args.limit, args.max_expand_seconds)
+    # expanded once (validating every run first), under one seconds budget; the plan
+    # and the campaign take these runs
+    spec, runs = load_campaign_runs(args.spec, args.max_expand_seconds)
+    plan = plan_campaign(spec, args.store, workers, args.limit, runs=runs)
     if args.dry_run:
         print(plan.to_text(args.store))
         return 0
@@ -146,6 +149,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
             limit=args.limit,
             dask_options=_dask_options(args, tls) if args.executor == "dask" else None,
             max_expand_seconds=args.max_expand_seconds,
+            runs=runs,
         )
     except ImportError as err:
         raise UsageError(str(err)) from None
@@ -257,10 +261,10 @@ def _cmd_campaign_report(args: argparse.Namespace) -> int:
         if isinstance(c, dict) and "name" in c:
             st = c["status"]
             print(
-                f"campaign {c['name']}: {c['stored']} of {c['planned']} runs stored; "
-                f"{st['ok']} ok, {st['failed']} failed, {st['error']} errors"
+                f"campaign {c['name']}: {c['stored']} of {counted(c['planned'], 'run')} "
+                f"stored; {st['ok']} ok, {st['failed']} failed, {counted(st['error'], 'error')}"
             )
-    print(f"wrote {len(written)} files to {args.out}:")
+    print(f"wrote {counted(len(written), 'file')} to {args.out}:")
     for path in written:
         print(f"  {path}")
     return 0

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypedDict
 
 from ..foundation.errors import UsageError
 from ._common import (
@@ -141,7 +141,6 @@ def _cmd_compose(args: argparse.Namespace) -> int:
     from ..des.automaton import Automaton
     from ..des.compose import product
     from ..des.formats import write_model
-    from ..des.formats.limits import default_limits
     from ..des.nondeterministic import as_nondeterministic, nd_product
 
     check_output(args.output, model=True)  # reject a bad output name before the work
@@ -153,15 +152,13 @@ def _cmd_compose(args: argparse.Namespace) -> int:
     result: Model
     deterministic = [a for a in models if isinstance(a, Automaton)]
     if len(deterministic) == len(models):
-        result = product(*deterministic, name=args.name).relabel()
+        result = product(*deterministic, name=args.name, **_bounds()).relabel()
     else:
         # the product of nondeterministic automata is defined without determinizing
-        # (Cassandras & Lafortune 2008, Sec. 2.3.2); it is written as one, and each
-        # partial product is held to the model-file limits (SWARMDES_MAX_STATES, ...)
-        limits = default_limits()
+        # (Cassandras & Lafortune 2008, Sec. 2.3.2); written as one, each part bounded
         nd = as_nondeterministic(models[0])
         for other in models[1:]:
-            nd = nd_product(nd, other, max_states=limits.states, max_transitions=limits.transitions)
+            nd = nd_product(nd, other, **_bounds())
         name = args.name or "||".join(a.name for a in models)
         result = dataclasses.replace(nd, name=name).relabel()
     write_model(result, args.output)
@@ -193,21 +190,30 @@ def _register_compose(sub: Subparsers) -> None:
     p.set_defaults(func=_cmd_compose)
 
 
+class _Bounds(TypedDict):
+    max_states: int
+    max_transitions: int
+
+
+def _bounds() -> _Bounds:
+    """The model-file limits (SWARMDES_MAX_STATES, ..._TRANSITIONS) as a construction's
+    ``max_states``/``max_transitions`` (n^k product states, 2^n subsets: docs/limits.md)."""
+    from ..des.formats.limits import default_limits
+
+    limits = default_limits()
+    return _Bounds(max_states=limits.states, max_transitions=limits.transitions)
+
+
 def _determinized(model: Model) -> Automaton:
     """``model`` itself if deterministic, else its subset construction with the same
     name and string states (``{q1,q2}``), held to the model-file limits (the subset
     construction of ``n`` states can have ``2^n``: docs/limits.md)."""
     from ..des.automaton import Automaton
-    from ..des.formats.limits import default_limits
     from ..des.nondeterministic import determinize
 
     if isinstance(model, Automaton):
         return model
-    limits = default_limits()
-    det = determinize(
-        model, name=model.name, max_states=limits.states, max_transitions=limits.transitions
-    )
-    return det.relabel()
+    return determinize(model, name=model.name, **_bounds()).relabel()
 
 
 def _cmd_convert(args: argparse.Namespace) -> int:
@@ -328,8 +334,8 @@ def _cmd_supcon(args: argparse.Namespace) -> int:
     name = args.name or "supervisor"
     if args.normal:
         return _supcon_normal(args, plants, specs, name)
-    result = synthesize(
-        SynthesisProblem(tuple(plants), tuple(specs), name=name, method=args.method)
+    result = synthesize(  # the explored product held to the limits, as compose is
+        SynthesisProblem(tuple(plants), tuple(specs), name=name, method=args.method), **_bounds()
     )
     write_model(result.supervisor.relabel(), args.output)
     if args.json:
@@ -354,8 +360,12 @@ def _supcon_normal(
     from ..des.synthesis import is_controllable, is_nonblocking
 
     t0 = time.perf_counter()
-    plant = plants[0] if len(plants) == 1 else product(*plants, name="plant")
-    spec = (specs[0] if len(specs) == 1 else product(*specs, name="spec")) if specs else plant
+    plant = plants[0] if len(plants) == 1 else product(*plants, name="plant", **_bounds())
+    spec = (
+        (specs[0] if len(specs) == 1 else product(*specs, name="spec", **_bounds()))
+        if specs
+        else plant
+    )
     sup = supcon_normal(plant, spec, name=name)
     seconds = time.perf_counter() - t0
     write_model(sup, args.output)

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 from ..foundation.lazy import lazy_namespace
 from .automaton import Automaton, State, Transition
-from .errors import FormatError, ModelError
+from .errors import ConstructionTooLarge, FormatError, ModelError
 from .events import Event, merge_alphabets
 
 if TYPE_CHECKING:
@@ -63,6 +63,7 @@ __all__ = [
     "merge_alphabets",
     "ModelError",
     "FormatError",
+    "ConstructionTooLarge",
     "ExplorationResult",
     "explore",
     "product",

@@ -33,13 +33,19 @@ Speed comes from three choices:
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
 from .automaton import Automaton
+from .errors import ConstructionTooLarge
 from .events import Event
 
-__all__ = ["flat_supcon"]
+__all__ = ["flat_supcon", "product_name"]
+
+_UNBOUNDED = sys.maxsize  # no limit: a compare that never fires
+#: States found between two looks at the transitions listed (a look is a call).
+_STRIDE = 4096
 
 #: A component as the exploration sees it: (radix, size, successors by state number).
 _Part = tuple[int, int, list[dict[str, int]]]
@@ -54,9 +60,17 @@ def flat_supcon(
     alphabet: tuple[Event, ...],
     tupled: tuple[bool, bool],
     name: str,
+    limits: tuple[int | None, int | None] = (None, None),
 ) -> tuple[int, int, int, int, int, Callable[[], Automaton]]:
     """The supervisor's sizes, the product's sizes, the outer iterations and a
     function that builds the supervisor.
+
+    ``limits`` is ``(max_states, max_transitions)``: past either (``None``: no limit)
+    the exploration stops with :class:`ConstructionTooLarge` naming the components
+    (:func:`product_name`). The cost is one integer compare per state found: the
+    states are counted there, and the transitions listed so far are looked at when
+    the count reaches a checkpoint (every :data:`_STRIDE` states, and the state
+    limit) and once at the end (docs/limits.md, "Synthesis").
 
     Supervisor states are ``(plant_state, spec_state)`` pairs as the textbook
     construction makes them: ``plant_state`` is the tuple of plant states when
@@ -109,6 +123,10 @@ def flat_supcon(
     bad: list[int] = []
     rev_all: list[list[int]] = [[]]
     count = 1
+    max_states, max_transitions = limits
+    cap_states = _UNBOUNDED if max_states is None else max_states
+    cap_transitions = _UNBOUNDED if max_transitions is None else max_transitions
+    check_at = min(cap_states, _STRIDE)
     for k, code in enumerate(order):
         sc, pc = divmod(code, p_space)
         prow = prows.get(pc)
@@ -135,6 +153,9 @@ def flat_supcon(
                 count += 1
                 order.append(nxt)
                 rev_all.append([k])
+                if count > check_at:
+                    _check(comps, count, len(tr_dst), cap_states, cap_transitions)
+                    check_at = min(cap_states, count + _STRIDE)
             else:
                 rev_all[j].append(k)
             if unc:
@@ -142,6 +163,7 @@ def flat_supcon(
                 u_dst.append(j)
     n = len(order)
     n_trans = len(tr_dst)
+    _check(comps, n, n_trans, cap_states, cap_transitions)  # listed after the last check
     first.append(n_trans)
     marked = _marked(comps, number, radix, size, index, order)
     removed, iterations = _fixpoint(n, marked, bad, rev_all, u_src, u_dst)
@@ -197,6 +219,24 @@ def flat_supcon(
         return Automaton._from_indexed(name, labels, tuple(alphabet), arcs, marked_at)
 
     return len(keep), n_kept, n, n_trans, iterations, build
+
+
+def product_name(parts: Sequence[Automaton]) -> str:
+    """``A||B||C``, or the first four names and the count when there are more."""
+    names = [a.name for a in parts]
+    if len(names) <= 5:
+        return "||".join(names)
+    return f"{'||'.join(names[:4])}||... ({len(names)} automata)"
+
+
+def _check(
+    parts: Sequence[Automaton], states: int, transitions: int, cap_s: int, cap_t: int
+) -> None:
+    """Refuse a product past ``cap_s`` states or ``cap_t`` transitions."""
+    if states > cap_s:
+        raise ConstructionTooLarge("supcon", product_name(parts), "states", cap_s)
+    if transitions > cap_t:
+        raise ConstructionTooLarge("supcon", product_name(parts), "transitions", cap_t)
 
 
 def _row_makers(

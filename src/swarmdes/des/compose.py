@@ -8,15 +8,18 @@ states are tuples with one entry per component.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 from .automaton import Automaton, State
-from .errors import ModelError
+from .errors import ConstructionTooLarge, ModelError
 from .events import Event, merge_alphabets
 from .exploration import explore
 
 __all__ = ["product", "product_successors", "lift"]
+
+_UNBOUNDED = sys.maxsize  # no limit: a compare that never fires
 
 
 def product_successors(
@@ -50,13 +53,22 @@ def product_successors(
     return alphabet, successors
 
 
-def product(*automata: Automaton, name: str | None = None) -> Automaton:
+def product(
+    *automata: Automaton,
+    name: str | None = None,
+    max_states: int | None = None,
+    max_transitions: int | None = None,
+) -> Automaton:
     """The reachable synchronous product ``G1 || G2 || ... || Gn``.
 
     A single automaton is returned as a one-component product (states become
     1-tuples) so that product states are uniformly tuples. Raises
     :class:`ModelError` if an event is controllable in one component and
     uncontrollable in another. If any component is empty the product is empty.
+    A product of ``k`` automata of ``n`` states can have ``n^k`` (Sec. 2.3.2): past
+    ``max_states`` states or ``max_transitions`` transitions (counted as the product
+    is explored, after each state) it stops with :class:`ConstructionTooLarge`
+    (``None``, the default: no limit).
     """
     if not automata:
         raise ModelError("product of no automata")
@@ -67,12 +79,44 @@ def product(*automata: Automaton, name: str | None = None) -> Automaton:
     if any(a.is_empty for a in automata):
         return Automaton.empty(label, alphabet)
     init = tuple(a.initial for a in automata)
-    ex: Any = explore(init, successors)  # type: ignore[arg-type]
+    if max_states is None and max_transitions is None:
+        ex: Any = explore(init, successors)  # type: ignore[arg-type]
+        order, edges = ex.order, ex.edges
+    else:
+        order, edges = _bounded(init, successors, label, max_states, max_transitions)  # type: ignore[arg-type]
     marked = frozenset(
-        s for s in ex.order if all(a.is_marked(c) for a, c in zip(automata, s, strict=True))
+        s for s in order if all(a.is_marked(c) for a, c in zip(automata, s, strict=True))
     )
-    transitions = tuple((s, e, t) for s in ex.order for e, t in ex.edges[s])
-    return Automaton(label, ex.order, alphabet, transitions, init, marked)
+    transitions = tuple((s, e, t) for s in order for e, t in edges[s])
+    return Automaton(label, order, alphabet, transitions, init, marked)
+
+
+def _bounded(
+    init: tuple[State, ...],
+    successors: Callable[[tuple[State, ...]], Iterable[tuple[str, tuple[State, ...]]]],
+    label: str,
+    max_states: int | None,
+    max_transitions: int | None,
+) -> tuple[tuple[tuple[State, ...], ...], dict[tuple[State, ...], list[tuple[str, Any]]]]:
+    """:func:`~.exploration.explore` (the same breadth-first order) held to the limits."""
+    cap_states = _UNBOUNDED if max_states is None else max_states
+    cap_transitions = _UNBOUNDED if max_transitions is None else max_transitions
+    edges: dict[tuple[State, ...], list[tuple[str, Any]]] = {init: []}
+    order = [init]
+    count = 0
+    for state in order:  # the list grows as states are found: breadth first
+        out = edges[state]
+        for ev, nxt in successors(state):
+            out.append((ev, nxt))
+            if nxt not in edges:
+                edges[nxt] = []
+                order.append(nxt)
+        count += len(out)
+        if len(order) > cap_states:
+            raise ConstructionTooLarge("product", label, "states", cap_states)
+        if count > cap_transitions:
+            raise ConstructionTooLarge("product", label, "transitions", cap_transitions)
+    return tuple(order), edges
 
 
 def lift(automaton: Automaton, events: Iterable[Event]) -> Automaton:

@@ -27,7 +27,7 @@ from types import MappingProxyType
 from typing import Any
 
 from .automaton import Automaton, State, Transition, _flat_name, _relabel_attributes
-from .errors import ModelError
+from .errors import ConstructionTooLarge, ModelError
 from .events import Event, merge_alphabets
 from .reach import trim
 
@@ -63,21 +63,6 @@ def _listed(states: Iterable[State]) -> str:
     return f"{', '.join(names[:_NAMED])}, ... ({len(names)} in all)"
 
 
-class ConstructionTooLarge(ModelError):
-    """:func:`determinize` or :func:`nd_product` passed its ``max_states`` or
-    ``max_transitions``: the result would be larger than the caller allows (the subset
-    construction can have ``2^n`` states for ``n``, Cassandras & Lafortune 2008,
-    Sec. 2.3.4). ``operation``, ``model``, ``what`` (``"states"`` or
-    ``"transitions"``) and ``limit`` say which; the message is one line."""
-
-    def __init__(self, operation: str, model: str, what: str, limit: int, hint: str) -> None:
-        self.operation = operation
-        self.model = model
-        self.what = what
-        self.limit = limit
-        super().__init__(f"{operation} of {model} too large: it passed {limit:,} {what}; {hint}")
-
-
 class _Budget:
     """Counts what a construction builds against its limits (``None``: unbounded)."""
 
@@ -93,14 +78,7 @@ class _Budget:
             ("transitions", transitions, self.max_transitions),
         ):
             if limit is not None and count > limit:
-                raise ConstructionTooLarge(
-                    self.operation,
-                    self.model,
-                    what,
-                    limit,
-                    f"raise the limit with max_{what}=N (the command line: "
-                    f"SWARMDES_MAX_{what.upper()}=N)",
-                )
+                raise ConstructionTooLarge(self.operation, self.model, what, limit)
 
 
 @dataclass(frozen=True, eq=False)

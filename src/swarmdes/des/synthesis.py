@@ -29,7 +29,7 @@ from typing import Any
 
 from ..foundation.errors import SwarmdesWarning
 from ..foundation.memory import collector_paused
-from ._flat import flat_supcon
+from ._flat import flat_supcon, product_name
 from .automaton import Automaton, State
 from .compose import product
 from .errors import ModelError
@@ -257,7 +257,13 @@ class SynthesisResult:
 
 
 def supcon(
-    plant: Automaton, spec: Automaton, *, name: str | None = None, method: str = "auto"
+    plant: Automaton,
+    spec: Automaton,
+    *,
+    name: str | None = None,
+    method: str = "auto",
+    max_states: int | None = None,
+    max_transitions: int | None = None,
 ) -> Automaton:
     """The supervisor for ``plant`` and ``spec`` (see the module docstring).
 
@@ -265,6 +271,8 @@ def supcon(
     :func:`swarmdes.des.compose.lift`); an event outside the plant's alphabet raises
     :class:`ModelError`. States are ``(plant_state, spec_state)``; the empty
     automaton is returned when no nonblocking controllable behaviour exists.
+    ``max_states`` / ``max_transitions`` bound the product explored (see
+    :func:`synthesize`).
     """
     res = _solve(
         [plant],
@@ -273,6 +281,7 @@ def supcon(
         name or f"supcon({plant.name},{spec.name})",
         method,
         verify=False,
+        limits=(max_states, max_transitions),
     )
     return res.supervisor
 
@@ -283,19 +292,37 @@ def supcon_many(
     *,
     name: str | None = None,
     method: str = "auto",
+    max_states: int | None = None,
+    max_transitions: int | None = None,
 ) -> Automaton:
     """:func:`supcon` of the product of ``plants`` and the product of ``specs``.
 
     States are ``(plant_tuple, spec_tuple)``, as for
-    ``supcon(product(*plants), product(*specs))``.
+    ``supcon(product(*plants), product(*specs))``. ``max_states`` /
+    ``max_transitions`` bound the product explored (see :func:`synthesize`).
     """
     return synthesize(
-        SynthesisProblem(tuple(plants), tuple(specs), name or "supervisor", method, verify=False)
+        SynthesisProblem(tuple(plants), tuple(specs), name or "supervisor", method, verify=False),
+        max_states=max_states,
+        max_transitions=max_transitions,
     ).supervisor
 
 
-def synthesize(problem: SynthesisProblem) -> SynthesisResult:
+def synthesize(
+    problem: SynthesisProblem,
+    *,
+    max_states: int | None = None,
+    max_transitions: int | None = None,
+) -> SynthesisResult:
     """Solve ``problem``; the supervisor automaton is built lazily (NumPy kernel).
+
+    The product of all components is explored before the fixpoint; a product of ``k``
+    automata of ``n`` states can have ``n^k``. Past ``max_states`` product states or
+    ``max_transitions`` product transitions (counted as they are found, the bad
+    states included, so the same figures as ``product_states`` and
+    ``product_transitions``; with ``verify`` the plant's own product too) it stops
+    with :class:`~swarmdes.des.errors.ConstructionTooLarge` (``None``, the default:
+    no limit).
 
     Like every supcon, this assumes the supervisor observes every event. When the
     plant has unobservable events it warns (:class:`SwarmdesWarning`): the result may
@@ -320,6 +347,7 @@ def synthesize(problem: SynthesisProblem) -> SynthesisResult:
         problem.name,
         problem.method,
         problem.verify,
+        limits=(max_states, max_transitions),
     )
     object.__setattr__(res, "problem", problem)
     return res
@@ -359,6 +387,7 @@ def _solve(
     name: str,
     method: str,
     verify: bool,
+    limits: tuple[int | None, int | None] = (None, None),
 ) -> SynthesisResult:
     if method not in METHODS:
         raise ModelError(f"unknown synthesis method {method!r} (use one of {METHODS})")
@@ -378,8 +407,8 @@ def _solve(
     specs = [_align(s, by_name, plant_name) for s in specs]
     with collector_paused():
         if method == "numpy":
-            return _solve_numpy(plants, specs, alphabet, tupled, name, verify, t0)
-        return _solve_python(plants, specs, alphabet, tupled, name, verify, t0)
+            return _solve_numpy(plants, specs, alphabet, tupled, name, verify, t0, limits)
+        return _solve_python(plants, specs, alphabet, tupled, name, verify, t0, limits)
 
 
 # -- pure Python (small problems) -------------------------------------------------------
@@ -393,16 +422,21 @@ def _solve_python(
     name: str,
     verify: bool,
     t0: float,
+    limits: tuple[int | None, int | None],
 ) -> SynthesisResult:
     n_sup, t_sup, n_prod, t_prod, iterations, build = flat_supcon(
-        plants, specs, alphabet, tupled, name
+        plants, specs, alphabet, tupled, name, limits
     )
     seconds = time.perf_counter() - t0
     controllable = nonblocking = None
     timings = {"synthesis": seconds}
     if verify:
         t1 = time.perf_counter()
-        plant = product(*plants) if tupled[0] else plants[0]
+        plant = (
+            product(*plants, max_states=limits[0], max_transitions=limits[1])
+            if tupled[0]
+            else plants[0]
+        )
         plant = plant.replace(events=alphabet) if plant.events != alphabet else plant
         sup = build()
         controllable = is_controllable(plant, sup)
@@ -454,6 +488,7 @@ def _solve_numpy(
     name: str,
     verify: bool,
     t0: float,
+    limits: tuple[int | None, int | None],
 ) -> SynthesisResult:
     from ._kernels import explore_product, supcon_fixpoint, verify_arrays
 
@@ -461,7 +496,8 @@ def _solve_numpy(
     unc = [not e.controllable for e in alphabet]
     parts = plants + specs
     comps = [_kernel_component(a, index) for a in parts]
-    prod = explore_product(comps, len(alphabet), len(plants), unc)
+    bounded = (product_name(parts), *limits) if limits != (None, None) else None
+    prod = explore_product(comps, len(alphabet), len(plants), unc, limits=bounded)
     arrays = supcon_fixpoint(prod, unc)
     seconds = time.perf_counter() - t0
     timings = {"synthesis": seconds}

@@ -24,6 +24,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..foundation.validation import counted
 from ..mission.grid import MapSpec
 
 __all__ = [
@@ -185,7 +186,11 @@ def atlas_summary(atlas: Atlas) -> list[str]:
         f"single-zone estimates: {s['singles']['recoverable']} of {s['singles']['estimates']} "
         "recoverable",
         f"two-zone estimates: {s['pairs']['recoverable']} of {s['pairs']['estimates']} recoverable",
-        *([f"{undecided} estimates undecided within the Y-state budget"] if undecided else []),
+        *(
+            [f"{counted(undecided, 'estimate')} undecided within the Y-state budget"]
+            if undecided
+            else []
+        ),
     ]
 
 

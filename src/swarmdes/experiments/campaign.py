@@ -15,13 +15,14 @@ import os
 import socket
 import sys
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TextIO
 
 from ..des.errors import ModelError
 from ..foundation.fileio import read_toml
+from ..foundation.validation import counted
 from .campaign_spec import CampaignSpec
 from .estimates import SHAPES, generate_estimate
 from .executors import EXECUTORS, DaskExecutor, Finished, make_executor
@@ -34,6 +35,7 @@ __all__ = [
     "CampaignRun",
     "CampaignResult",
     "load_campaign",
+    "load_campaign_runs",
     "expand",
     "run_campaign",
     "execute_run",
@@ -73,11 +75,19 @@ def load_campaign(
 ) -> CampaignSpec:
     """Read and fully validate a campaign TOML file (it is expanded once, nothing runs);
     ``max_expand_seconds`` is the expansion's seconds budget (``None`` lifts it)."""
+    return load_campaign_runs(path, max_expand_seconds)[0]
+
+
+def load_campaign_runs(
+    path: str | Path, max_expand_seconds: float | None = EXPANSION_MAX_SECONDS
+) -> tuple[CampaignSpec, list[CampaignRun]]:
+    """:func:`load_campaign` and the runs its one expansion gave, to hand on to
+    :func:`~.campaign_plan.plan_campaign` and :func:`run_campaign` (``runs=``) so that
+    ``swarmdes campaign`` expands once, under one seconds budget."""
     p = Path(path)
     data = read_toml(p, what="campaign")
     spec = CampaignSpec.from_dict(data, source=str(p), default_name=p.stem)
-    expand(spec, max_seconds=max_expand_seconds)
-    return spec
+    return spec, expand(spec, max_seconds=max_expand_seconds)
 
 
 def execute_run(payload: Mapping[str, Any]) -> dict[str, Any]:
@@ -159,10 +169,10 @@ class CampaignResult:
     def to_text(self) -> str:
         """One line: runs, time, throughput, executor and the verdict counts."""
         return (
-            f"campaign {self.name}: {self.ran} runs in {self.seconds:.1f} s "
+            f"campaign {self.name}: {counted(self.ran, 'run')} in {self.seconds:.1f} s "
             f"({self.runs_per_second:.2f} runs/s, {self.executor} x{self.workers}); "
             f"{self.skipped} already stored; {self.ok} ok, {self.failed} failed, "
-            f"{self.errors} errors"
+            f"{counted(self.errors, 'error')}"
         )
 
 
@@ -179,6 +189,7 @@ def run_campaign(
     limit: int | None = None,
     dask_options: dict[str, Any] | None = None,
     max_expand_seconds: float | None = EXPANSION_MAX_SECONDS,
+    runs: Sequence[CampaignRun] | None = None,
 ) -> CampaignResult:
     """Run every run of ``spec`` the store does not hold yet; store each as it finishes.
 
@@ -200,7 +211,9 @@ def run_campaign(
     the expansion (a smoke test of a large campaign; the rest stay planned).
     ``dask_options`` go to :class:`~swarmdes.experiments.executors.DaskExecutor`
     (``security``, ``dashboard``, ``allow_insecure``; docs/dask-security.md).
-    ``max_expand_seconds`` bounds the expansion (docs/limits.md).
+    ``max_expand_seconds`` bounds the expansion (docs/limits.md). ``runs``: the runs
+    of ``expand(spec)`` when the caller has them already (:func:`load_campaign_runs`);
+    the campaign is then not expanded again.
     """
     if executor not in EXECUTORS:  # "inline" is the executors' own, not a campaign's
         raise ModelError(f"executor {executor!r} is not one of {', '.join(EXECUTORS)}")
@@ -210,7 +223,8 @@ def run_campaign(
         raise ModelError("a scheduler address needs executor 'dask'")
     if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 1):
         raise ModelError(f"limit={limit!r} must be a positive integer")
-    runs = expand(spec, max_seconds=max_expand_seconds)
+    if runs is None:
+        runs = expand(spec, max_seconds=max_expand_seconds)
     owned = not isinstance(store, ResultStore)
     db = ResultStore(store) if not isinstance(store, ResultStore) else store
     try:
@@ -255,8 +269,9 @@ def run_campaign(
                 bar.log(f"run {row['idx']} {row['status']}")
                 bar.update(
                     result.ran,
-                    f"{result.ran}/{len(todo)} runs, {result.failed} failed, "
-                    f"{result.errors} errors, {result.ran / max(elapsed, 1e-9):.1f} runs/s",
+                    f"{result.ran}/{counted(len(todo), 'run')}, {result.failed} failed, "
+                    f"{counted(result.errors, 'error')}, "
+                    f"{result.ran / max(elapsed, 1e-9):.1f} runs/s",
                 )
             if on_result is not None:
                 on_result(row)
@@ -291,10 +306,14 @@ def run_campaign(
         finally:
             result.seconds = time.perf_counter() - t0
             if bar is not None:
+                # interrupted, the bar keeps the fraction done (18/40 is 45%, not 100%)
+                bar.done = result.ran
                 bar.finish(
-                    f"{result.ran}/{len(todo)} runs ({result.skipped} already stored), "
-                    f"{result.failed} failed, {result.errors} errors"
-                    + (", interrupted" if result.interrupted else "")
+                    f"{result.ran}/{counted(len(todo), 'run')} "
+                    f"({result.skipped} already stored), {result.failed} failed, "
+                    f"{counted(result.errors, 'error')}"
+                    + (", interrupted" if result.interrupted else ""),
+                    complete=not result.interrupted,
                 )
         return result
     finally:

@@ -7,12 +7,14 @@
 from __future__ import annotations
 
 import statistics
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..des.errors import ModelError
+from ..foundation.validation import counted
 from .campaign_spec import CampaignSpec
-from .expansion import EXPANSION_MAX_SECONDS, expand
+from .expansion import EXPANSION_MAX_SECONDS, CampaignRun, expand
 from .progress import format_duration
 from .store import ResultStore
 
@@ -50,7 +52,7 @@ class CampaignPlan:
         return waves * self.run_seconds
 
     def to_text(self, store: str) -> str:
-        head = f"campaign {self.name}: {self.total} runs"
+        head = f"campaign {self.name}: {counted(self.total, 'run')}"
         if self.selected != self.total:
             head += f" ({self.selected} with --limit)"
         head += f", {self.stored} already in {store}, {self.todo} to run"
@@ -58,7 +60,7 @@ class CampaignPlan:
             return head
         source = "the runs stored so far" if self.measured else "the example campaign"
         return (
-            f"{head}; about {format_duration(self.seconds)} on {self.workers} workers "
+            f"{head}; about {format_duration(self.seconds)} on {counted(self.workers, 'worker')} "
             f"({self.run_seconds:.1f} s a run, from {source})"
         )
 
@@ -69,12 +71,15 @@ def plan_campaign(
     workers: int = 1,
     limit: int | None = None,
     max_seconds: float | None = EXPANSION_MAX_SECONDS,
+    runs: Sequence[CampaignRun] | None = None,
 ) -> CampaignPlan:
     """Count ``spec``'s runs against ``store`` (read only; a missing store holds none);
-    ``max_seconds`` is the expansion's budget (:func:`~.expansion.expand`)."""
+    ``max_seconds`` is the expansion's budget (:func:`~.expansion.expand`). ``runs``:
+    the runs of ``expand(spec)`` when the caller has them (then not expanded again)."""
     if workers < 1:
         raise ModelError(f"workers={workers!r} must be a positive integer")
-    runs = expand(spec, max_seconds=max_seconds)
+    if runs is None:
+        runs = expand(spec, max_seconds=max_seconds)
     selected = runs if limit is None else runs[:limit]
     done: set[str] = set()
     times: list[float] = []

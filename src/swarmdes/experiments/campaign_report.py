@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 from ..foundation.errors import ModelError
+from ..foundation.validation import counted
 from .lost_summary import by_lost_count, lost_samples, study_checks
 from .store import ResultStore
 
@@ -218,10 +219,10 @@ def format_summary(
             "",
             f"- runs stored: {c['stored']} of {c['planned']} planned"
             + (f" ({c['missing']} not run yet)" if c["missing"] else ""),
-            f"- success: {st['ok']} ok, {st['failed']} failed, {st['error']} errors "
+            f"- success: {st['ok']} ok, {st['failed']} failed, {counted(st['error'], 'error')} "
             f"({_pct(c['success_rate'])})",
             f"- re-entered the OR: {_pct(c['reentry_rate'])} of the "
-            f"{c['recoverable_runs']} recoverable runs",
+            f"{counted(c['recoverable_runs'], 'recoverable run')}",
             f"- recovery time: {_fmt_time(c['recovery_time_s'])}",
             f"- secondary time: {_fmt_time(c['secondary_time_s'])}",
             "",
@@ -292,7 +293,7 @@ def _lost_lines(c: dict[str, Any]) -> list[str]:
         )
     lines += ["", "### the study's checks", ""]
     checks = c["checks"]
-    lines.append(f"- finished runs: {checks['runs']} ({checks['errors']} errors)")
+    lines.append(f"- finished runs: {checks['runs']} ({counted(checks['errors'], 'error')})")
     for key, text in (
         ("moves_equal_recover_alone", "every lost drone's moves equal `swarmdes recover` alone"),
         ("zero_separation_violations", "zero separation violations (avoidance on)"),

@@ -193,10 +193,20 @@ class CampaignSpec:
                     )
             maps.append(spec_map)
 
-        estimates = []
+        estimates: list[tuple[int, ...]] = []
+        as_sets: dict[frozenset[Any], int] = {}  # an estimate is a set of zones
         for i, est in enumerate(axis("estimate")):
             if not isinstance(est, list) or not all(_is_int(z) for z in est):
                 raise ModelError(f"{source}: sweep.estimate[{i}]={est!r} must be a list of zones")
+            zones = frozenset(est)
+            if zones in as_sets and len(zones) == len(est):  # a zone twice: the map says so
+                j = as_sets[zones]
+                raise ModelError(
+                    f"{source}: sweep.estimate lists {shown(sorted(est))} twice: "
+                    f"sweep.estimate[{j}] = {shown(list(estimates[j]))} and "
+                    f"sweep.estimate[{i}] = {shown(est)} (an estimate is a set of zones)"
+                )
+            as_sets.setdefault(zones, i)
             estimates.append(tuple(est))
 
         sizes = []

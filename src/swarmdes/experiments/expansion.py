@@ -31,7 +31,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from ..des.errors import ModelError
-from ..foundation.validation import shown
+from ..foundation.validation import counted, shown
 from ..mission.grid import MapSpec
 from .campaign_spec import CampaignSpec
 from .estimates import draw_losses, generate_estimate
@@ -103,7 +103,7 @@ class _Runs:
         if idx >= self.spec.max_runs:
             raise ModelError(
                 f"{self.spec.source}: the campaign expands to more than "
-                f"campaign.max_runs = {self.spec.max_runs} runs"
+                f"campaign.max_runs = {counted(self.spec.max_runs, 'run')}"
             )
         return idx
 
@@ -173,8 +173,9 @@ def expand(
             if total > spec.max_runs:
                 raise ModelError(
                     f"{src}: the campaign is too large: it expands to more than "
-                    f"campaign.max_runs = {spec.max_runs} runs ({total} counted over "
-                    f"{len(plan) + 1} estimates, {per_start} runs per start zone)"
+                    f"campaign.max_runs = {counted(spec.max_runs, 'run')} ({total} counted "
+                    f"over {counted(len(plan) + 1, 'estimate')}, "
+                    f"{counted(per_start, 'run')} per start zone)"
                 )
             plan.append((m, estimate, starts))
     built = _Runs(spec, deadline)
@@ -359,16 +360,18 @@ def _estimates_for(
         raise ModelError(
             f"{src}: the campaign is too large: sweep.estimate_count = "
             f"{spec.estimate_count} asks for more estimates than campaign.max_runs = "
-            f"{spec.max_runs} runs allow"
+            f"{counted(spec.max_runs, 'run')} allow{'s' if spec.max_runs == 1 else ''}"
         )
     out: list[tuple[int, ...]] = []
-    seen: set[tuple[int, ...]] = set()
+    # an estimate is a set of zones: a generated one equal to a listed one in another
+    # order is the same estimate (the listed ones are told apart by campaign_spec)
+    seen: set[frozenset[int]] = set()
     for i, est in enumerate(spec.estimates):
         try:
             m.validate_estimate(est)
         except ModelError as err:
             raise ModelError(f"{src}: sweep.estimate[{i}] on map {m.name!r}: {err}") from None
-        seen.add(est)
+        seen.add(frozenset(est))
         out.append(est)
     for size in spec.estimate_sizes:
         if size > len(m.bz_zones):
@@ -385,12 +388,13 @@ def _estimates_for(
                 est = generate_estimate(m, size, spec.estimate_shape, spec.estimate_anchor, rng)
             except ModelError as err:
                 raise ModelError(f"{src}: sweep.estimate_sizes: {err}") from None
-            if est not in seen:  # identical generated estimates run once
-                seen.add(est)
+            if frozenset(est) not in seen:  # identical generated estimates run once
+                seen.add(frozenset(est))
                 out.append(est)
                 if len(out) > room:
                     raise ModelError(
-                        f"{src}: the campaign is too large: more than {room} estimates "
+                        f"{src}: the campaign is too large: more than "
+                        f"{counted(room, 'estimate')} "
                         f"on map {m.name!r} would pass campaign.max_runs = {spec.max_runs}"
                     )
     if not out:

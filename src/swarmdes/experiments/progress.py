@@ -90,12 +90,14 @@ class TextProgress:
         self.stream.write(f"{self.label}: {text}  ({count}, {self.eta()})\n")
         self.stream.flush()
 
-    def finish(self, note: str = "") -> None:
-        """Draw the full bar and end its line (once)."""
+    def finish(self, note: str = "", complete: bool = True) -> None:
+        """Draw the full bar and end its line (once). ``complete=False`` (stopped early,
+        e.g. by Ctrl-C) draws the bar at the amount done instead of full."""
         if self._finished:
             return
         self._finished = True
-        self.done = self.total
+        if complete:
+            self.done = self.total
         self.stream.write(
             ("\r" if self.live else "") + self.render(note) + ("\x1b[K" if self.live else "") + "\n"
         )

@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..foundation.validation import counted
 from ..mission.grid import MapSpec
 from ..mission.primary import recover_estimate
 from ..mission.relaxed import relaxed_recover_estimate
@@ -95,7 +96,8 @@ class RelaxedAtlasResult:
             )
         c = self.counts()
         lines.append(
-            f"{c['estimates']} estimates of up to {self.max_zones} zones in {self.seconds:.1f} s: "
+            f"{counted(c['estimates'], 'estimate')} of up to {counted(self.max_zones, 'zone')} "
+            f"in {self.seconds:.1f} s: "
             f"strict {c['strict']}, subset saves some of {c['subset']}, observe of "
             f"{c['observe']}; observe saves more than subset on {c['observe_beats_subset']}; "
             f"all verified: {'yes' if self.verified else 'NO'}"

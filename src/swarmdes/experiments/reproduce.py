@@ -47,6 +47,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ..des.errors import ModelError
+from ..foundation.validation import counted
 from ..mission.catalogue import PAPER_TRIALS, TableRow, table_rows
 from .runner import RUNS_DIR, row_task, run_table_rows
 
@@ -146,7 +147,9 @@ class ReproduceResult:
         if wo["n"] != stats["n"]:
             line += f"; {format_r(wo['pearson_r'], wo['n'])} without trial 1 start 2 (its note)"
         lines.append(line)
-        lines.append(f"  {self.ran} runs simulated, {self.reused} reused from {self.out_dir}/runs")
+        lines.append(
+            f"  {counted(self.ran, 'run')} simulated, {self.reused} reused from {self.out_dir}/runs"
+        )
         if report_files:
             shown = ", ".join(str(p) for p in report_files[:2])
             more = ", ..." if len(report_files) > 2 else ""

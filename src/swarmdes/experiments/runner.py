@@ -27,6 +27,7 @@ from typing import Any, TextIO
 
 from ..des.errors import FormatError, ModelError
 from ..foundation.errors import SwarmdesWarning
+from ..foundation.validation import counted
 from ..mission.catalogue import TableRow, trial
 from .executors import Executor, Finished, InlineExecutor, LocalExecutor, emit
 from .progress import TextProgress
@@ -176,7 +177,7 @@ class _Board:
     def _note(self, number: int) -> str:
         rows = self.by_trial[number]
         done = sum(1 for t in rows if t.key in self.finished)
-        parts = [f"{done}/{len(rows)} runs"]
+        parts = [f"{done}/{counted(len(rows), 'run')}"]
         parts += [self.finished[t.key] for t in rows if t.key in self.finished]
         return "  ".join(parts)
 

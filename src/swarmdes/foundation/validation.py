@@ -23,6 +23,7 @@ __all__ = [
     "check_choice",
     "is_finite_number",
     "shown",
+    "counted",
 ]
 
 T = TypeVar("T")
@@ -49,6 +50,12 @@ def shown(value: Any) -> str:
     if isinstance(value, int) and not isinstance(value, bool) and value.bit_length() > 64:
         return f"<an integer of about {int(value.bit_length() * 0.30103):,} digits>"
     return repr(value)
+
+
+def counted(count: int, noun: str, plural: str | None = None) -> str:
+    """``count`` and ``noun`` for a message: ``1 run``, ``0 runs``, ``2 runs`` (the
+    plural, ``noun + "s"`` unless given, whenever the count is not 1)."""
+    return f"{count} {noun if count == 1 else (plural or noun + 's')}"
 
 
 def check_int(

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..foundation.errors import FormatError, ModelError
+from ..foundation.validation import counted
 from ..mission.grid import MapSpec
 from .document import Document
 from .html_page import render_html
@@ -344,7 +345,8 @@ def write_report(
         c = relaxed.counts()
         doc.items(
             [
-                f"{c['estimates']} estimates of up to {relaxed.max_zones} zones: "
+                f"{counted(c['estimates'], 'estimate')} of up to "
+                f"{counted(relaxed.max_zones, 'zone')}: "
                 f"{c['strict']} strictly recoverable",
                 f"subset saves something of {c['subset']}, observe of {c['observe']}",
                 f"observe saves more probability than subset on {c['observe_beats_subset']}",

@@ -549,7 +549,7 @@ ENUM = (
                     ),
                 ),
             ),
-            "the foreach blocks expand to more than 6,000,000 elements",
+            "the foreach blocks and instances expand to more than 6,000,000 elements",
         ),
         # even with an empty body, every iteration costs
         (
@@ -562,7 +562,7 @@ ENUM = (
                     foreach("k", b("..", c(0), c(999_999)), ""),
                 ),
             ),
-            "the foreach blocks expand to more than 6,000,000 elements",
+            "the foreach blocks and instances expand to more than 6,000,000 elements",
         ),
         # constants squaring each other grew without end (digits doubling each time)
         (

@@ -3,8 +3,7 @@ des/formats/wmod_instance.py) found through odd paths, cycles, collisions of nam
 after prefixing and wrong bindings, and variables shared by PLANT and SPEC components
 (wmod_kinds.py). Every outcome must be a result or the package's one-line
 :class:`FormatError` naming a file and line, never a traceback, a run-away or a wrong
-answer. What the reader does not do yet is marked ``xfail(strict=True)`` with the
-finding as the reason (the fix belongs to wmod*.py). The reference for the mixed
+answer; each finding of the review keeps its test here. The reference for the mixed
 kinds is the same module with every component a PLANT (its joint unfolding), whose
 languages libFAUDES compares with the product of the parts."""
 
@@ -20,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from test_wmod_efa import b, c, comp, edge, ev, i, module, node, var
-from test_wmod_instance import SIMPLE, inst, mod, param, write
+from test_wmod_instance import SIMPLE, const, inst, mod, param, write
 from test_wmod_mixed import all_plant
 
 from swarmdes.des import FormatError, ModelError, supcon_many
@@ -81,14 +80,6 @@ def test_one_module_under_two_names_is_two_instances_not_a_cycle(tmp_path: Path)
     assert _names(top) == [("PLANT", "I.G"), ("PLANT", "J.G")]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: a loop of symbolic links makes Path.resolve() raise RuntimeError on "
-    "Python 3.11 ('Symlink loop from ...'; 3.13 raises OSError); wmod_instance.read_instance "
-    "catches (OSError, ValueError) only, so the user gets a traceback. Fix: catch "
-    "RuntimeError there too (or resolve with os.path.realpath and read the file, whose "
-    "ELOOP is an OSError)",
-)
 @pytest.mark.parametrize("loop", ["self", "pair"])
 def test_a_loop_of_symbolic_links_is_refused_in_one_line(tmp_path: Path, loop: str) -> None:
     top = write(tmp_path, top=TOP)
@@ -97,7 +88,9 @@ def test_a_loop_of_symbolic_links_is_refused_in_one_line(tmp_path: Path, loop: s
     else:
         os.symlink(tmp_path / "other.wmod", tmp_path / "sub.wmod")
         os.symlink(tmp_path / "sub.wmod", tmp_path / "other.wmod")
-    assert "cannot resolve module 'sub'" in _refused(top).message
+    err = _refused(top)
+    assert err.path == str(top) and err.line == 5  # the <InstanceComponent>
+    assert "instance 'I': cannot resolve module 'sub' (a loop of symbolic links)" in err.message
 
 
 # --- names after prefixing -----------------------------------------------------------
@@ -170,22 +163,39 @@ def test_unicode_instance_and_module_names_are_kept(tmp_path: Path) -> None:
     assert _names(top) == [("PLANT", "Zelle-Ü💡.G")]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: two instances with one name ('I' twice in top.wmod) are refused as "
-    "\"component 'I.G' is defined twice (first at line 5)\" at sub.wmod:5, the module's "
-    "own line, where nothing is wrong (and with events local to the module as 'event "
-    "I.t is declared twice' at sub.wmod). Fix: read_instance refuses an instance name "
-    "used twice, naming both lines of the including file",
-)
 def test_two_instances_with_one_name_are_refused_where_they_are_written(tmp_path: Path) -> None:
     top = write(
         tmp_path,
-        top=mod(ev("a"), inst("I", "sub", e=i("a")) + inst("I", "sub", e=i("a"))),
-        sub=SIMPLE,
+        top=mod(ev("a"), inst("I", "sub", e=i("a")) + "\n" + inst("I", "sub", e=i("a"))),
+        sub=SIMPLE.replace(param("e"), param("e") + ev("t")),
     )
     err = _refused(top)
-    assert err.path == str(top) and "instance 'I'" in err.message
+    assert err.path == str(top) and err.line == 6
+    assert err.message == "instance 'I' is defined twice in this module (lines 5 and 6)"
+
+
+def test_a_loop_of_symbolic_links_on_the_command_line_is_one_line_and_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from swarmdes.cli import main
+
+    top = write(tmp_path, top=TOP)
+    os.symlink(tmp_path / "sub.wmod", tmp_path / "sub.wmod")
+    assert main(["info", str(top)]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"swarmdes: error: {top}:5: instance 'I': cannot resolve module 'sub'")
+
+
+def test_one_instance_name_in_two_modules_is_two_instances(tmp_path: Path) -> None:
+    # the name is checked per module: 'I' in top and 'I' inside the instance 'J'
+    top = write(
+        tmp_path,
+        top=mod(ev("a"), inst("I", "sub", e=i("a")) + "\n" + inst("J", "mid", e=i("a"))),
+        mid=mod(param("e"), inst("I", "sub", e=i("e"))),
+        sub=SIMPLE,
+    )
+    assert _names(top) == [("PLANT", "I.G"), ("PLANT", "J.I.G")]
 
 
 # --- bindings of the wrong kind --------------------------------------------------------
@@ -229,8 +239,34 @@ CONST_SUB = mod(
             CONST_SUB,
             ".. needs an integer",
         ),
+        (
+            mod(ev("a"), inst("I", "sub", e=i("a"), N=i("a"))),
+            CONST_SUB,
+            "instance 'I' binding 'N' (a constant parameter of module 'sub'): event 'a' "
+            "where a constant is needed",
+        ),
+        (
+            mod(ev("a"), inst("I", "sub", e=i("a"), N=b("+", i(":accepting"), c(1)))),
+            CONST_SUB,
+            "binding 'N' (a constant parameter of module 'sub'): proposition ':accepting' "
+            "where a constant is needed",
+        ),
+        (
+            mod(ev("a"), inst("I", "sub", e=i("K")), const("K", c(1), "LOCAL")),
+            SIMPLE,
+            "parameter 'e' is bound to 'K', which is a constant, not an event",
+        ),
     ],
-    ids=["proposition-for-event", "number-for-event", "bad-index", "huge-range", "range-for-int"],
+    ids=[
+        "proposition-for-event",
+        "number-for-event",
+        "bad-index",
+        "huge-range",
+        "range-for-int",
+        "event-for-constant",
+        "proposition-in-constant",
+        "constant-for-event",
+    ],
 )
 def test_bindings_of_the_wrong_kind_are_refused(
     tmp_path: Path, top: str, sub: str, message: str
@@ -241,15 +277,6 @@ def test_bindings_of_the_wrong_kind_are_refused(
 # --- fan-out ---------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: an instance counts only its own few elements in the including "
-    "module's expansion count, so a binary tree of instances 30 deep (2^30 leaves) is "
-    "refused only after about limit/7 instance expansions: 5,705 at 40,000 elements, "
-    "~860,000 and 125 s at the default limits (6,000,000 elements). Fix: count an "
-    "instance as the measured size of its module (instances inside multiplied, memoised "
-    "per resolved file) before expanding it",
-)
 def test_a_deep_binary_tree_of_instances_is_refused_before_it_is_expanded(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -276,17 +303,49 @@ def test_a_deep_binary_tree_of_instances_is_refused_before_it_is_expanded(
     assert calls < 100
 
 
+def test_an_instance_is_counted_once_whatever_its_bindings_expand_to(tmp_path: Path) -> None:
+    from swarmdes.des.formats.wmod_count import module_file, module_size
+    from swarmdes.des.formats.wmod_read import ModuleReader, ModuleState
+    from swarmdes.des.formats.wmod_xml import parse_xml
+
+    # 100 instances of a module of S elements: measured before they are expanded and
+    # counted once (a limit between 100 S and 200 S reads them), and a foreach whose
+    # range a binding makes long is counted as it expands, after its measure
+    sub = mod(param("e"), comp("PLANT", "G", node("s", initial=True), edge("s", "s", i("e"))))
+    top = write(
+        tmp_path,
+        top=mod(ev("a"), "".join(inst(f"I{k}", "sub", e=i("a")) for k in range(100))),
+        sub=sub,
+    )
+    path, key = module_file(str(top), "sub")
+    size = module_size(ModuleState(ReadLimits()), path, key, ())
+    assert size == len(re.findall(r"<[A-Za-z]", sub))  # every element of the file
+    limit = 150 * size
+    limits = ReadLimits(states=limit // 2, transitions=limit - limit // 2)
+    assert [n for _, n in _names(top, limits)] == [f"I{k}.G" for k in range(100)]
+    reader = ModuleReader(parse_xml(top.read_bytes(), str(top)), str(top), limits)
+    reader.read()
+    assert 100 * size <= reader.state.elements <= 100 * (size + 3) + 20
+    looped = mod(
+        param("e"),
+        '<ForeachComponent Name="k">'
+        + b("..", c(1), i("N"))
+        + "<ComponentList>"
+        + comp("PLANT", "", node("s", initial=True), edge("s", "s", i("e")), i("G", i("k")))
+        + "</ComponentList></ForeachComponent>",
+        const("N"),
+    )
+    few = write(tmp_path, top=mod(ev("a"), inst("I", "sub", e=i("a"), N=c(3))), sub=looped)
+    assert len(_names(few)) == 3
+    many = write(tmp_path, top=mod(ev("a"), inst("I", "sub", e=i("a"), N=c(15_000))), sub=looped)
+    with pytest.raises(FormatError, match="expand to more than 40,000 elements") as err:
+        read_wmod(many, ReadLimits(states=20_000, transitions=20_000))
+    assert err.value.path == str(tmp_path / "sub.wmod")
+
+
 # --- variables shared by PLANT and SPEC ---------------------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="finding: wmod_kinds.unfold_module looks up the component of a duplicated "
-    "unfolded name by its first '||' part; a plain component 'A||B||C' beside "
-    "components 'A||B' and 'C' sharing a variable (unfolded as 'A||B||C') has no "
-    "component named 'A', and next() raises StopIteration (a traceback). Fix: keep, "
-    "for each unfolded automaton, the first of its components and name that one",
-)
 def test_an_unfolded_name_equal_to_a_component_name_is_refused_in_one_line() -> None:
     text = module(
         ev("a"),
@@ -305,8 +364,14 @@ def test_an_unfolded_name_equal_to_a_component_name_is_refused_in_one_line() -> 
             edge("s", "s", i("a"), guards=b("==", i("v"), c(1))),
         ),
     )
-    with pytest.raises(FormatError, match=re.escape("'A||B||C' is defined twice after unfolding")):
+    with pytest.raises(FormatError) as err:
         parse_wmod(text.encode(), "t.wmod")
+    e = err.value
+    assert "\n" not in str(e) and e.path == "t.wmod"
+    assert e.message.startswith(
+        "component 'A||B||C' is defined twice after unfolding: the component at line "
+    )
+    assert "and the components sharing variables with 'A||B' (at line " in e.message
 
 
 EVENTS = (("c1", True), ("c2", True), ("u1", False), ("u2", False))

@@ -350,5 +350,6 @@ def test_instances_multiplying_stop_at_the_limits_quickly(tmp_path: Path) -> Non
     start = time.perf_counter()
     with pytest.raises(FormatError) as err:
         read_wmod(tmp_path / "l0.wmod", ReadLimits(states=20_000, transitions=20_000))
-    assert "the foreach blocks expand to more than 40,000 elements" in err.value.message
+    message = "the foreach blocks and instances expand to more than 40,000 elements"
+    assert message in err.value.message
     assert time.perf_counter() - start < 20

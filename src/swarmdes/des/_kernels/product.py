@@ -8,9 +8,11 @@ components are therefore merged into one table first, and bad states (see
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from typing import Any
 
+from ..errors import ConstructionTooLarge
 from .arrays import BoolArray, IntArray, KernelComponent, ProductArrays, Table
 from .index import DenseIndex, HashIndex, distinct_sorted
 
@@ -26,6 +28,7 @@ MATRIX_LIMIT = 1 << 18
 MERGE_LIMIT = 1 << 16
 #: Codes must stay below this bound; larger spaces are compacted group by group.
 _CODE_LIMIT = 1 << 62
+_UNBOUNDED = sys.maxsize  # no limit: a compare that never fires
 
 
 def _tables(components: Sequence[KernelComponent]) -> list[Table]:
@@ -118,18 +121,24 @@ def _space(tables: Sequence[Table]) -> int:
     return size
 
 
-def _compact(tables: list[Table], num_events: int) -> Table:
-    """The reachable product of ``tables`` as one table (used when codes overflow)."""
+def _compact(
+    tables: list[Table], num_events: int, limits: tuple[str, int | None, int | None] | None
+) -> Table:
+    """The reachable product of ``tables`` as one table (used when codes overflow),
+    held to ``limits`` as the whole product is."""
     import numpy as np
 
     if len(tables) == 1:
         return tables[0]
     if _space(tables) >= _CODE_LIMIT:
         half = len(tables) // 2
-        tables = [_compact(tables[:half], num_events), _compact(tables[half:], num_events)]
+        tables = [
+            _compact(tables[:half], num_events, limits),
+            _compact(tables[half:], num_events, limits),
+        ]
         if _space(tables) >= _CODE_LIMIT:
             raise MemoryError("product code space exceeds 2^62 even after compaction")
-    prod = explore_product(tables, num_events, n_plant=len(tables))
+    prod = explore_product(tables, num_events, n_plant=len(tables), limits=limits)
     events = sorted({e for t in tables for e in t.cols})
     cols = {}
     for e in events:
@@ -149,6 +158,7 @@ def explore_product(
     mode: str = "auto",
     stop_at_bad: bool = True,
     merge: bool = True,
+    limits: tuple[str, int | None, int | None] | None = None,
 ) -> ProductArrays:
     """Breadth-first reachable product of ``components``.
 
@@ -162,7 +172,10 @@ def explore_product(
     the code->number index: ``"dense"``, ``"hash"`` or ``"auto"`` (dense when the
     code space is at most :data:`DENSE_LIMIT`). With ``merge``, runs of small
     consecutive components are first merged into one table each (:func:`_grouped`);
-    codes and numbering do not change.
+    codes and numbering do not change. ``limits`` is ``(name, max_states,
+    max_transitions)`` (``None`` in either: no limit): checked once per level, before
+    the level's new states are stored, it stops with :class:`ConstructionTooLarge`
+    naming ``name``.
     """
     import numpy as np
 
@@ -172,8 +185,8 @@ def explore_product(
         else _tables(components)  # type: ignore[arg-type]
     )
     if _space(tables) >= _CODE_LIMIT:
-        plant = _compact(tables[:n_plant], num_events) if n_plant else None
-        spec = _compact(tables[n_plant:], num_events) if n_plant < len(tables) else None
+        plant = _compact(tables[:n_plant], num_events, limits) if n_plant else None
+        spec = _compact(tables[n_plant:], num_events, limits) if n_plant < len(tables) else None
         tables = [t for t in (plant, spec) if t is not None]
         n_plant = 1 if plant is not None else 0
         if _space(tables) >= _CODE_LIMIT:  # pragma: no cover - needs > 2^31 states each
@@ -237,6 +250,10 @@ def explore_product(
     unc_arr = np.asarray(unc, dtype=bool)
     unc_any = bool(unc_arr.any())
     unused = np.array([e for e in range(num_events) if not users[e]], dtype=np.int64)
+    model, max_states, max_transitions = limits if limits is not None else ("", None, None)
+    cap_states = _UNBOUNDED if max_states is None else max_states
+    cap_transitions = _UNBOUNDED if max_transitions is None else max_transitions
+    n_transitions = 0
     while frontier.size:
         levels += 1
         f = frontier.size
@@ -290,12 +307,17 @@ def explore_product(
             )
         cand = np.concatenate(cand_parts) if cand_parts else empty_i
         del cand_parts
+        n_transitions += int(cand.size)
+        if n_transitions > cap_transitions:
+            raise ConstructionTooLarge("supcon", model, "transitions", cap_transitions)
         idx = index.lookup(cand)
         new = idx < 0
         fresh = empty_i
         if new.any():
             unseen = cand[new]
             fresh = distinct_sorted(unseen)
+            if count + fresh.size > cap_states:
+                raise ConstructionTooLarge("supcon", model, "states", cap_states)
             index.insert(fresh, np.arange(count, count + fresh.size, dtype=np.int64))
             idx[new] = index.lookup(unseen)
         dst_parts.append(idx.astype(np.int32))

@@ -23,20 +23,28 @@ Naming (Waters'): the instance's components, variables and local events are name
 ``B1.G``, ``B1.x``, ``B1.put``; an instance inside an instance ``B1.C.G``; bound
 parameters are the including module's events. ``:accepting`` is one proposition for
 all modules. Refused with a one-line :class:`FormatError` naming the file and line:
-a missing module file, a module without a path to resolve it from, a binding of a
-name the module does not declare or that is not a parameter, a binding given twice,
-an unbound required parameter, an event bound to an event of another kind, a module
-that instantiates itself (directly or through others) and instances nested more than
-:data:`MAX_INSTANCE_DEPTH` deep. Each instance expands its module anew and is counted
-against the reader's limits with everything else (:meth:`.ModuleReader.check_expansion`).
+a missing module file, a module path that cannot be resolved (a loop of symbolic
+links), a module without a path to resolve it from, two instances of one name in one
+module (naming both lines), a binding of a name the module does not declare or that
+is not a parameter, a binding given twice, an unbound required parameter, an event
+bound to an event of another kind, a constant parameter bound to an expression naming
+an event (or an event parameter bound to a constant), a module that instantiates
+itself (directly or through others) and instances nested more than
+:data:`MAX_INSTANCE_DEPTH` deep. Each instance expands its module anew; before it is
+expanded it is counted against the reader's limits as its module's measured size
+(:mod:`.wmod_count`), so a tree of instances that would expand past the limits is
+refused at once.
 """
 
 from __future__ import annotations
 
+import errno
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..errors import FormatError
+from .wmod_count import module_file
+from .wmod_expr import ExprError, evaluate, expr_from_xml
 from .wmod_read import ModuleReader, Site
 from .wmod_xml import parse_xml
 
@@ -66,12 +74,19 @@ def read_instance(reader: ModuleReader, node: XmlNode, scope: dict[str, Value]) 
             "file, and this module was given without a path (read it from its file)",
             node,
         )
-    path = Path(reader.where).parent / f"{module}.wmod"
+    first = reader.instances.get(local)
+    if first is not None:
+        lines = f"lines {first} and {node.line}" if first != node.line else f"line {first}"
+        raise reader.err(f"instance {name!r} is defined twice in this module ({lines})", node)
+    reader.instances[local] = node.line
     try:
-        key, here = str(path.resolve()), str(Path(reader.where).resolve())
-    except (OSError, ValueError) as e:  # a loop of symbolic links, an unusable name
+        path, key = module_file(reader.where, module)
+        here = str(Path(reader.where).resolve())
+    except (OSError, RuntimeError, ValueError) as e:
+        # a loop of symbolic links (RuntimeError from Path.resolve on Python 3.11,
+        # OSError ELOOP later), an unusable name
         raise reader.err(
-            f"instance {name!r}: cannot resolve module {module!r} ({e})", node
+            f"instance {name!r}: cannot resolve module {module!r} ({_why(e)})", node
         ) from None
     if key in reader.chain or key == here:
         loop = [Path(p).stem for p in (*reader.chain, here)]
@@ -123,17 +138,24 @@ def read_instance(reader: ModuleReader, node: XmlNode, scope: dict[str, Value]) 
                 part,
             )
         if what == "constant":
-            constants[pname] = reader.value(body[0], scope)
+            try:
+                constants[pname] = evaluate(expr_from_xml(body[0]), reader.lookup_in(scope))
+            except ExprError as e:
+                raise reader.err(
+                    f"{ctx} binding {pname!r} (a constant parameter of module {module!r}): "
+                    f"{e.message}",
+                    e.line,
+                ) from None
             continue
         items = body[0].parts() if body[0].tag == "EventListExpression" else body
         items = [c for p in items for c in (p.parts() if p.tag == "EventList" else [p])]
         bound = reader.labels(items, scope, f"{ctx} binding {pname!r}")
         for full, ident in bound:
             if full not in reader.events and full not in reader.propositions:
+                written = ident.attrs.get("Name") if ident.tag == "SimpleIdentifier" else None
+                why = "a constant, not an event" if written in scope else "not a declared event"
                 raise reader.err(
-                    f"{ctx}: parameter {pname!r} is bound to {full!r}, which is not a "
-                    "declared event",
-                    ident,
+                    f"{ctx}: parameter {pname!r} is bound to {full!r}, which is {why}", ident
                 )
         events[pname] = list(dict.fromkeys(full for full, _ in bound))
     sub = ModuleReader(
@@ -146,6 +168,8 @@ def read_instance(reader: ModuleReader, node: XmlNode, scope: dict[str, Value]) 
         site=Site(name, module, reader.where, node.line),
         event_bindings=events,
         constant_bindings=constants,
+        # what wmod_count counted for this instance: the sub-reader's count replaces it
+        charged=reader.state.sizes.get(key, 0),
     )
     sub.expand()
 
@@ -163,3 +187,10 @@ def _declarations(tree: XmlNode) -> dict[str, tuple[str, str]]:
                 if alias.tag == "ConstantAlias" and alias.attrs.get("Name"):
                     out[alias.attrs["Name"]] = ("constant", alias.attrs.get("Scope", "LOCAL"))
     return out
+
+
+def _why(err: BaseException) -> str:
+    """Why a module's path could not be resolved, in a few words."""
+    if isinstance(err, RuntimeError) or getattr(err, "errno", None) == errno.ELOOP:
+        return "a loop of symbolic links"
+    return str(err) or type(err).__name__

@@ -108,21 +108,35 @@ def unfold_module(reader: ModuleReader) -> list[tuple[str, Model]]:
         members = [j for j in range(len(comps)) if groups.find(j) == leader]
         placed += _unfold_group(reader, members)
     placed.sort(key=lambda item: item[0])
-    out = [(kind, automaton) for _, kind, automaton in placed]
-    seen: dict[str, str] = {}
-    for _, automaton in out:
+    seen: dict[str, int] = {}  # automaton name -> position of the first with it
+    for k, _, automaton in placed:
         # components sharing variables come out as one automaton 'A||B', which a
         # component of that very name would otherwise silently duplicate
         if automaton.name in seen:
-            first = next(c for c in comps if c.name == automaton.name.split("||")[0])
+            first, here = comps[seen[automaton.name]], comps[k]
             raise FormatError(
-                f"component {automaton.name!r} is defined twice after unfolding "
-                "(components sharing variables are named after all of them, joined by '||')",
-                first.where,
-                first.line,
+                f"component {automaton.name!r} is defined twice after unfolding: "
+                f"{_origin(first, automaton.name, here.where)} and "
+                f"{_origin(here, automaton.name, here.where)} (components sharing "
+                "variables are named after all of them, joined by '||')",
+                here.where,
+                here.line,
             )
-        seen[automaton.name] = automaton.name
-    return out
+        seen[automaton.name] = k
+    return [(kind, automaton) for _, kind, automaton in placed]
+
+
+def _origin(comp: Component, name: str, here: str | None) -> str:
+    """Which component (or group of components sharing variables, named after its
+    first member) an unfolded automaton ``name`` comes from, and where."""
+    where = _place(comp.where, comp.line, here)
+    if comp.name == name:
+        return f"the component at {where}"
+    return f"the components sharing variables with {comp.name!r} (at {where})"
+
+
+def _place(where: str | None, line: int, here: str | None) -> str:
+    return f"line {line}" if where == here else f"{where}:{line}"
 
 
 def _variables_of(members: list[Component]) -> list[str]:

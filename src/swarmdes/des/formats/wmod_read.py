@@ -55,6 +55,7 @@ __all__ = [
     "VarNames",
     "ModuleState",
     "ModuleReader",
+    "FOREACH_TAGS",
 ]
 
 COMPONENT_KINDS = ("PLANT", "SPEC", "SUPERVISOR", "PROPERTY")
@@ -62,7 +63,7 @@ ACCEPTING = ":accepting"
 SCOPES = ("LOCAL", "OPTIONAL_PARAMETER", "REQUIRED_PARAMETER")
 """Waters' ``Scope`` attribute of ``<EventDecl>`` and ``<ConstantAlias>``: a name of
 the module itself, or a parameter an instance may or must bind."""
-_FOREACH = ("ForeachComponent", "ForeachEvent", "ForeachEventAlias", "Foreach")
+FOREACH_TAGS = ("ForeachComponent", "ForeachEvent", "ForeachEventAlias", "Foreach")
 
 
 @dataclass
@@ -141,6 +142,7 @@ class ModuleState:
     variable_values: int = 0  # the values of every variable's range, together
     elements: int = 0  # elements the foreach blocks and instances expand to, together
     trees: dict[str, XmlNode] = field(default_factory=dict)  # parsed instantiated files
+    sizes: dict[str, int] = field(default_factory=dict)  # measured module files (wmod_count)
     nondeterministic: bool = False  # read_wmod_nd: several initial nodes and targets kept
 
 
@@ -173,6 +175,7 @@ class ModuleReader:
         event_bindings: dict[str, list[str]] | None = None,
         constant_bindings: dict[str, Value] | None = None,
         nondeterministic: bool = False,
+        charged: int = 0,
     ) -> None:
         self.root = root
         self.where = where
@@ -190,6 +193,8 @@ class ModuleReader:
         self.prefix = prefix  # '' for the top module, 'inst.' inside an instance
         self.chain = chain  # the resolved files of the instances around this module
         self.site = site
+        self.charged = charged  # the measure of this module its instance counted
+        self.instances: dict[str, int] = {}  # instance name -> its line in this file
         self.event_bindings = event_bindings or {}
         self.constant_bindings = constant_bindings or {}
         self.constants: dict[str, Value] = {}
@@ -211,6 +216,11 @@ class ModuleReader:
                 return scope[name]
             if self.var_names.resolve(name) is not None:
                 raise ExprError(f"variable {name!r} where a constant is needed", line)
+            if name in self.names or name in self.aliases or name == ACCEPTING:
+                what = "event alias" if name in self.aliases else "event"
+                if any(n in self.propositions for n in self.event_names(name)):
+                    what = "proposition"
+                raise ExprError(f"{what} {name!r} where a constant is needed", line)
             raise ExprError(f"unknown name {name!r}", line)
 
         return lookup
@@ -327,65 +337,11 @@ class ModuleReader:
             self.read_component_list(comp_list.parts(), dict(self.constants))
 
     def check_expansion(self, root: XmlNode) -> None:
-        """Count the elements the foreach blocks expand to, before anything is built,
-        stopping past the states and transitions limits together (every node or edge
-        label is a few elements): nested blocks multiply (``0..1999`` inside ``0..1999``
-        is four million components), and even empty bodies cost an iteration each.
-        The count runs on across the instances of a module: each instance expands
-        its module anew, so 1,000 instances of a module that itself holds 1,000
-        instances are counted as what they build."""
-        limit = self.limits.states + self.limits.transitions
-        static: dict[int, tuple[int, bool]] = {}  # id -> (elements, holds a foreach)
-        total = self.state.elements
+        """Count what ``root`` expands to before anything is built, instances as their
+        modules' measured sizes (:func:`.wmod_count.check_expansion`)."""
+        from .wmod_count import check_expansion
 
-        def measure(node: XmlNode) -> tuple[int, bool]:
-            key = id(node)
-            if key not in static:
-                size, loops = 1, node.tag in _FOREACH
-                for child in node.parts():
-                    n, f = measure(child)
-                    size, loops = size + n, loops or f
-                static[key] = (size, loops)
-            return static[key]
-
-        def walk(node: XmlNode, scope: dict[str, Value]) -> None:
-            nonlocal total
-            size, loops = measure(node)
-            if not loops:
-                total += size
-            elif node.tag in _FOREACH:
-                index, parts = node.attrs.get("Name"), node.parts()
-                if not index or not parts:
-                    raise self.err(f"<{node.tag}> needs a Name and a range", node)
-                values = self.span(parts[0], scope, f"the range of foreach {index!r}")
-                total += 1 + len(values)
-                body = [measure(part) for part in parts[1:]]
-                if not any(loops for _, loops in body):  # the same body every time
-                    total += len(values) * sum(size for size, _ in body)
-                else:
-                    for v in values:
-                        inner = {**scope, index: v}
-                        for part in parts[1:]:
-                            walk(part, inner)
-                        if total > limit:
-                            break
-            else:
-                total += 1
-                for child in node.parts():
-                    walk(child, scope)
-            if total > limit:
-                raise self.err(
-                    f"the foreach blocks expand to more than {limit:,} elements (instances "
-                    "counted with their modules; limits 'states' + 'transitions'; raise them "
-                    "with SWARMDES_MAX_STATES=N, "
-                    "SWARMDES_MAX_TRANSITIONS=N or limits=ReadLimits(...))",
-                    node,
-                )
-
-        for child in root.parts():
-            if child.tag != "ConstantAliasList":
-                walk(child, dict(self.constants))
-        self.state.elements = total
+        check_expansion(self, root)
 
     def scope_of(self, decl: XmlNode, what: str) -> str:
         scope = decl.attrs.get("Scope", "LOCAL")
@@ -552,7 +508,7 @@ class ModuleReader:
         events prefixed, its parameters bound), aliases and foreach expanded."""
         out: list[tuple[str, XmlNode]] = []
         for item in items:
-            if item.tag in _FOREACH:
+            if item.tag in FOREACH_TAGS:
                 for inner, body in self.foreach(item, scope):
                     out += self.labels(body, inner, context)
                 continue
@@ -583,7 +539,7 @@ class ModuleReader:
                 read_variable(self, comp, scope)
             elif comp.tag == "InstanceComponent":
                 read_instance(self, comp, scope)
-            elif comp.tag in _FOREACH:
+            elif comp.tag in FOREACH_TAGS:
                 for inner, body in self.foreach(comp, scope):
                     self.read_component_list(body, inner)
             else:
