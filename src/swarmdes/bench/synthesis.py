@@ -26,7 +26,8 @@ state set:
   its ``SupCon`` call alone is also reported.
 
 Small cases keep the best of up to nine runs (three above 0.1 s, one above 1 s), the
-build's best separately.
+build's best separately, and below 0.1 s the best of four child processes per side,
+in rounds over all such cases (the table is printed once every model is measured).
 Run: ``swarmdes bench synthesis [--max-states N]`` or
 ``python -m swarmdes.bench.synthesis [--max-states N] [--json]``.
 """
@@ -56,6 +57,10 @@ GOAL_RATIO = 1.0
 GOAL_MIN_STATES = 100
 #: Runs per side below a tenth of a second (the best is kept; timer noise is large there).
 SMALL_RUNS = 9
+#: A case faster than this (s, ours with the build) is measured in CHILD_ROUNDS rounds
+#: of fresh processes over all such cases, each side keeping its best.
+REPEAT_BELOW_S = 0.1
+CHILD_ROUNDS = 4
 DEFAULT_MAX_STATES = 2_000_000
 #: The environment variable that names the shared benchmark directory.
 BENCHMARKS_ENV = "SWARMDES_BENCHMARKS"
@@ -214,6 +219,46 @@ def _run_child(side: str, name: str) -> dict[str, Any]:
     return result
 
 
+def _faster(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
+    """The better of two measurements of one side (an error loses)."""
+    if "error" in a:
+        return b
+    if "error" in b:
+        return a
+    whole = a["seconds"] + a.get("build_seconds", 0.0)
+    return a if whole <= b["seconds"] + b.get("build_seconds", 0.0) else b
+
+
+def _measure_all(
+    names: list[str], with_faudes: bool
+) -> dict[str, tuple[dict[str, Any], dict[str, Any]]]:
+    """Both sides of every model, each in fresh processes. Cases under
+    :data:`REPEAT_BELOW_S` are measured in :data:`CHILD_ROUNDS` rounds over all of
+    them (so one slow stretch of the machine does not hit every round of one model),
+    each side keeping its best: on a shared or virtual machine a whole child process
+    can run slow (seen here: each of nine runs at twice the time), which the best of
+    runs inside one process cannot undo, and at a millisecond that decides the ratio.
+    """
+
+    def ref_of(name: str) -> dict[str, Any]:
+        return _run_child("faudes", name) if with_faudes else {"error": "not installed"}
+
+    out = {name: (_run_child("ours", name), ref_of(name)) for name in names}
+    small = [
+        n
+        for n, (ours, _) in out.items()
+        if "error" not in ours and ours["seconds"] + ours["build_seconds"] < REPEAT_BELOW_S
+    ]
+    for _ in range(CHILD_ROUNDS - 1):
+        for name in small:
+            ours, ref = out[name]
+            ours = _faster(ours, _run_child("ours", name))
+            if with_faudes:
+                ref = _faster(ref, ref_of(name))
+            out[name] = (ours, ref)
+    return out
+
+
 def run_synthesis_benchmark(
     max_states: int = DEFAULT_MAX_STATES, as_json: bool = False, with_faudes: bool = True
 ) -> list[dict[str, Any]]:
@@ -254,11 +299,10 @@ def run_synthesis_benchmark(
             f"{shared_models_dir()} (set {BENCHMARKS_ENV} to the benchmark directory)",
             file=sys.stderr if as_json else sys.stdout,
         )
-    for name in model_names(max_states):
-        ours = _run_child("ours", name)
-        ref: dict[str, Any] = (
-            _run_child("faudes", name) if with_faudes else {"error": "not installed"}
-        )
+    names = model_names(max_states)
+    measured = _measure_all(names, with_faudes)
+    for name in names:
+        ours, ref = measured[name]
         row: dict[str, Any] = {"model": name, "ours": ours, "libfaudes": ref}
         if "error" not in ours and "error" not in ref:
             # What a caller of supcon waits for: the synthesis and the supervisor
