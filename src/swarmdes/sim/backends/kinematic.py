@@ -9,14 +9,14 @@ limit is hit). Attitude is reported level at the heading held since reset.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra
 from .._ufuncs import clip
 from ..controllers import CONTROL_RATE, Controller, MPCConfig, PIDGains, SwarmState
 from ..controllers.attitude import AttitudeGains
 from ..controllers.inner_model import rigid_body_response
-from ..crazyflie import CrazyflieParams, Effects, FlightLimits
+from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError
 from ..dynamics import rotation_from_yaw
 from .base import Backend
 
@@ -138,28 +138,20 @@ class TwinBackend(KinematicBackend):
         n_drones: int,
         controller: Controller | str = "mpc",
         *,
-        params: CrazyflieParams | None = None,
-        limits: FlightLimits | None = None,
-        mpc: MPCConfig | None = None,
-        pid: PIDGains | None = None,
-        attitude_gains: AttitudeGains | None = None,
-        dt: float = 1.0 / CONTROL_RATE,
         effects: Effects | None = None,
+        **options: Any,
     ) -> None:
-        p = params or CrazyflieParams()
-        lim = (limits or FlightLimits()).validate(p)
+        """``options`` are :class:`KinematicBackend`'s; ``effects`` those of the rigid
+        body whose response is twinned (default: PyBullet's default effects)."""
+        params = options.pop("params", None) or CrazyflieParams()
+        limits = (options.pop("limits", None) or FlightLimits()).validate(params)
+        dt = options.get("dt", 1.0 / CONTROL_RATE)
+        if isinstance(dt, bool) or not isinstance(dt, int | float) or not dt > 0.0:
+            raise ParameterError(f"dt={dt!r} must be positive")
+        gains = options.get("attitude_gains")
         # set before the controller is built, so the MPC predicts with it
-        self.response = rigid_body_response(p, lim, attitude_gains, float(dt), effects)
-        super().__init__(
-            n_drones,
-            controller,
-            params=p,
-            limits=lim,
-            mpc=mpc,
-            pid=pid,
-            attitude_gains=attitude_gains,
-            dt=dt,
-        )
+        self.response = rigid_body_response(params, limits, gains, dt, effects)
+        super().__init__(n_drones, controller, params=params, limits=limits, **options)
         r = self.response
         self._lag_weight = float(-np.expm1(-self.dt / r.lag_s)) if r.lag_s > 0.0 else 1.0
         self._drag = np.tile([r.drag_xy, r.drag_xy, r.drag_z], (n_drones, 1))
