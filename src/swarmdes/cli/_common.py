@@ -9,13 +9,12 @@ building the parser stays cheap (no NumPy).
 from __future__ import annotations
 
 import argparse
-import contextlib
 import os
-import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, NoReturn, TypeAlias
 
 from ..foundation.errors import ModelError, UsageError
+from ..foundation.native_output import stdout_to_stderr
 from ._lazy import LazyOptions
 
 if TYPE_CHECKING:
@@ -104,18 +103,9 @@ def one_line(message: str) -> str:
     return message.replace("\r", "\\r").replace("\n", "\\n")
 
 
-@contextlib.contextmanager
-def native_stdout_to_stderr() -> Iterator[None]:
-    """Send whatever native code writes to file descriptor 1 to stderr meanwhile."""
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        os.dup2(2, 1)
-        yield
-    finally:
-        sys.stdout.flush()
-        os.dup2(saved, 1)
-        os.close(saved)
+#: Native output of a library sent to stderr meanwhile (PyBullet's GUI chatter under
+#: --json): the foundation's one way of doing it.
+native_stdout_to_stderr = stdout_to_stderr
 
 
 # --- argument types ---------------------------------------------------------------

@@ -354,7 +354,7 @@ def _quiet(enabled: bool) -> Iterator[None]:
     if not enabled:
         yield
         return
-    from .controllers.mpc import _silenced_stdout
+    from ..foundation.native_output import silenced_stdout
 
-    with _silenced_stdout():
+    with silenced_stdout():
         yield

@@ -38,17 +38,13 @@ planned acceleration is held.
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import io
 import math
-import os
-import sys
 import time
-from collections.abc import Iterator
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
 from ...foundation.extras import missing_extra, require
+from ...foundation.native_output import silenced_stdout
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError, check_positive
 from .base import Controller, Output
 from .catalogue import CONTROL_RATE
@@ -179,36 +175,6 @@ class MPCSolveResult:
         }
 
 
-def _flush_c_stdout() -> None:
-    try:
-        ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):  # pragma: no cover - no C runtime to flush
-        pass
-
-
-@contextlib.contextmanager
-def _silenced_stdout() -> Iterator[None]:
-    """Silence file descriptor 1 (qpOASES prints a licence banner from C on construction).
-
-    C's stdio buffer is flushed before the descriptor is restored, else a buffered
-    banner would reach the real stdout later.
-    """
-    sys.stdout.flush()
-    _flush_c_stdout()
-    saved = os.dup(1)
-    try:
-        # CasADi also routes C++ output through Python's sys.stdout: catch that too.
-        with open(os.devnull, "w") as null, contextlib.redirect_stdout(io.StringIO()):
-            os.dup2(null.fileno(), 1)
-            try:
-                yield
-            finally:
-                _flush_c_stdout()
-                os.dup2(saved, 1)
-    finally:
-        os.close(saved)
-
-
 class _Group:
     """The instances (drone, axis) that share one condensed QP, with their bounds.
 
@@ -328,7 +294,7 @@ class MPCController(Controller):
         h_dm = ca.DM(group.qp.hessian)
         a_dm = ca.sparsify(ca.DM(group.qp.constraint))
         opts = self._options()
-        quiet = _silenced_stdout if self.config.solver == "qpoases" else contextlib.nullcontext
+        quiet = silenced_stdout if self.config.solver == "qpoases" else contextlib.nullcontext
         stacked = ca.MX.sym("qp", 6 * n, m)
         args = [stacked[k * n : (k + 1) * n, :] for k in range(6)]
         g, lba, uba, lbx, ubx, x0 = args
