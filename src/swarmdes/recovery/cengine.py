@@ -11,12 +11,6 @@ RBTS record), which is what ``recover(engine="c")`` uses.
 from __future__ import annotations
 
 import ctypes
-import hashlib
-import os
-import shutil
-import stat
-import subprocess
-import tempfile
 import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -24,7 +18,13 @@ from pathlib import Path
 from typing import Any
 
 from ..foundation.errors import SwarmdesError
-from ..foundation.fileio import atomic_write_text
+from ..foundation.native_build import (
+    DEFAULT_FLAGS,
+    CompilerMissing,
+    NativeBuildError,
+    build_shared_library,
+    cache_dir,
+)
 from .csolver import SolverSource, generate_solver
 from .engines import Choice, DfsResult
 from .game import CompiledGame, IndexEstimate
@@ -70,10 +70,6 @@ _OUT_OF_MEMORY = 2
 #: The host engine's arena (4 MB): room for every problem the tests and benchmarks use.
 HOST_ARENA_BYTES = 4 << 20
 _TABLE_CAP = 1 << 16
-
-
-class CompilerMissing(SwarmdesError, RuntimeError):
-    """No C compiler (``gcc``) on the PATH."""
 
 
 class CSolverError(SwarmdesError, RuntimeError):
@@ -157,67 +153,12 @@ class CSolve:
         return RETURN_CODES.get(self.code, f"code {self.code}")
 
 
-def cache_dir() -> Path:
-    """The private cache of compiled solvers: a 0700 directory owned by the user.
-
-    A directory of that name owned by someone else or open to others is not used;
-    a fresh private one (``mkdtemp``) is made instead.
-    """
-    global _CACHE
-    if _CACHE is not None:
-        return _CACHE
-    uid = os.getuid() if hasattr(os, "getuid") else 0
-    path = Path(tempfile.gettempdir()) / f"swarmdes-csolver-{uid}"
-    try:
-        path.mkdir(mode=0o700, exist_ok=True)
-        info = os.lstat(path)
-        ok = (
-            stat.S_ISDIR(info.st_mode)
-            and info.st_uid == uid
-            and stat.S_IMODE(info.st_mode) & 0o077 == 0
-        )
-    except OSError:
-        ok = False
-    if not ok:
-        path = Path(tempfile.mkdtemp(prefix="swarmdes-csolver-"))
-    _CACHE = path
-    return path
-
-
-_CACHE: Path | None = None
-_LOCK = threading.Lock()
-
-
-def _gcc() -> str:
-    gcc = shutil.which("gcc")
-    if gcc is None:
-        raise CompilerMissing("the C engine needs gcc on the PATH (apt-get install gcc)")
-    return gcc
-
-
-def build_library(source: SolverSource, flags: Sequence[str] = ("-O2",)) -> Path:
+def build_library(source: SolverSource, flags: Sequence[str] = DEFAULT_FLAGS) -> Path:
     """Compile ``source`` into a shared library (cached by content hash and flags)."""
-    gcc = _gcc()
-    key = hashlib.sha256((source.digest() + "\0" + "\0".join(flags)).encode()).hexdigest()[:24]
-    base = cache_dir()
-    lib = base / f"{source.prefix}-{key}.so"
-    if lib.exists():
-        return lib
-    with _LOCK:
-        work = Path(tempfile.mkdtemp(prefix="build-", dir=base))
-        try:
-            for name, text in source.files.items():
-                atomic_write_text(work / name, text)
-            out = work / "lib.so"
-            cmd = [gcc, "-std=c99", *flags, "-fPIC", "-shared", "-o", str(out)]
-            cmd.append(str(work / source.source_name))
-            proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-            if proc.returncode != 0:
-                raise CSolverError(f"gcc failed: {proc.stderr.strip()[:2000]}", -100)
-            os.replace(out, lib)
-        finally:
-            shutil.rmtree(work, ignore_errors=True)
-    return lib
+    try:
+        return build_shared_library(source.prefix, source.files, source.source_name, flags)
+    except NativeBuildError as exc:
+        raise CSolverError(str(exc), -100) from exc
 
 
 class CEngine:
