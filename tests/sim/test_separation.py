@@ -198,21 +198,20 @@ def test_a_per_step_box_replaces_the_filters_own() -> None:
 
 
 def test_the_compiled_feasibility_test_agrees_with_the_filters_own() -> None:
-    """The avoidance's compiled test (sim.avoidance_kernel) says "safe" exactly when
+    """The avoidance's compiled C test (sim.avoidance_kernel) says "safe" exactly when
     the filter, given the realized commands and the step's speed-limited box, skips
     its QP."""
-    pytest.importorskip("numba")
-    from swarmdes.sim.avoidance_kernel import safe_kernel
+    from swarmdes.sim.avoidance_kernel import safe_check
 
-    kernel = safe_kernel()
-    if kernel is None:
-        pytest.skip("Numba disabled (SWARMDES_NUMBA=0)")
     rng = np.random.default_rng(11)
     n, period = 6, 1.0 / 240.0
     filt = SafetyFilter(n, lower=LO, upper=HI)
     a_lo, a_hi = np.tile(LO, (n, 1)).astype(float), np.tile(HI, (n, 1)).astype(float)
     v_max = np.tile([LIM.max_speed_xy, LIM.max_speed_xy, LIM.max_speed_z], (n, 1))
     w = filt.ellipsoid.inverse_squares
+    kernel = safe_check(a_lo, a_hi, v_max, period, True, w, filt.alpha, (1.0 + filt.margin) ** 2)
+    if kernel is None:
+        pytest.skip("no compiled path: gcc missing or SWARMDES_NATIVE=0")
     seen = set()
     for _case in range(300):
         p = rng.uniform(0.0, 0.8, size=(n, 3))
@@ -222,11 +221,12 @@ def test_the_compiled_feasibility_test_agrees_with_the_filters_own() -> None:
         lo = np.minimum(np.maximum((-v_max - v) / period, a_lo), a_hi)
         hi = np.maximum(np.minimum((v_max - v) / period, a_hi), a_lo)
         realized = np.minimum(np.maximum(u, lo), hi)
-        safe = kernel(
-            p, v, u, a_lo, a_hi, v_max, period, True, w, filt.alpha, (1.0 + filt.margin) ** 2,
+        kernel.set_halfspaces(
             np.array([h.drone for h in hs], dtype=np.int64),
-            np.array([h.normal for h in hs]), np.array([h.offset for h in hs]), 1e-9,
-        )  # fmt: skip
+            np.array([h.normal for h in hs]),
+            np.array([h.offset for h in hs]),
+        )
+        safe = kernel(p, v, u)
         res = filt.filter(p, v, realized, hs, lower=lo, upper=hi)
         assert safe == (not res.solved)
         seen.add(safe)

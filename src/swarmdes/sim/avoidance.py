@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..foundation.extras import missing_extra
 from ..mission.compass import DIRECTION_VECTORS, DIRECTIONS
-from .avoidance_kernel import safe_kernel
+from .avoidance_kernel import SafeCheck, safe_check
 from .separation import Ellipsoid, Halfspace, SafetyFilter
 
 try:
@@ -83,10 +83,15 @@ class Avoidance:
         self._v_max = np.tile(np.asarray(controller.speed_limit, float), (n, 1))
         self._period = float(controller.dt)
         self._clips_speed = bool(run.backend.clips_speed)
-        self._kernel = safe_kernel()
         self._hs_drone = np.zeros(0, dtype=np.int64)
         self._hs_normal = np.zeros((0, 3))
         self._hs_offset = np.zeros(0)
+        self._kernel = safe_check(
+            self._lo, self._hi, self._v_max, self._period, self._clips_speed,
+            self._w, self._alpha, self._h0,
+        )  # fmt: skip
+        # the half-space arrays the compiled check points at (refresh replaces them)
+        self._kernel_offsets: Any = None
         self._boxes: dict[tuple[Any, ...], list[Halfspace]] = {}
         self._refresh_key: tuple[Any, ...] | None = None
 
@@ -190,19 +195,28 @@ class Avoidance:
         hi = np.maximum(np.minimum((self._v_max - v) / t, self._hi), self._lo)
         return lo, hi
 
+    def sync_kernel_halfspaces(self) -> None:
+        """Point the compiled check at the current half-spaces (after a refresh)."""
+        kernel = self._kernel
+        if kernel is not None and self._kernel_offsets is not self._hs_offset:
+            kernel.set_halfspaces(self._hs_drone, self._hs_normal, self._hs_offset)
+            self._kernel_offsets = self._hs_offset
+
+    @property
+    def compiled_check(self) -> SafeCheck | None:
+        """The compiled feasibility test (None without gcc), its half-spaces current."""
+        self.sync_kernel_halfspaces()
+        return self._kernel
+
     def nominal_commands_are_safe(self, p: Any, v: Any, u: Any) -> bool:
         """Whether the commands ``u`` need no filtering: the test of
         :meth:`nominal_is_safe` on the accelerations the plant will realize (clipped
         to this step's :meth:`command_box` where the plant clips the speed), compiled
         when the ``fast`` extra is installed."""
-        if self._kernel is not None:
-            return bool(
-                self._kernel(
-                    p, v, u, self._lo, self._hi, self._v_max, self._period,
-                    self._clips_speed, self._w, self._alpha, self._h0,
-                    self._hs_drone, self._hs_normal, self._hs_offset, 1e-9,
-                )
-            )  # fmt: skip
+        kernel = self._kernel
+        if kernel is not None:
+            self.sync_kernel_halfspaces()
+            return kernel(p, v, u)
         realized = u
         if self._clips_speed:
             lo, hi = self.command_box(v)

@@ -167,8 +167,16 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
                 if progress is not None and t - last_progress >= 1.0:
                     progress(t, spec.max_time_s)
                     last_progress = t
-            state = backend.step(run.setpoints)
-            k += 1
+            # Nothing the discrete layer owns changes before the next sensing or
+            # sampling instant: the steps up to it run at once (compiled where the
+            # backend can, Backend.advance).
+            upto = min(
+                k + sense_every - k % sense_every,
+                k + sample_every - k % sample_every,
+                max_steps + 1,
+            )
+            state = backend.advance(run.setpoints, upto - k)
+            k = upto
         stats = backend.stats()
         if avoidance is not None:
             stats["avoidance"] = avoidance.stats()

@@ -191,6 +191,16 @@ class Backend(ABC):
         self._state = self._advance(command)
         return self._state
 
+    def advance(self, setpoints: Setpoints | ArrayLike, steps: int) -> SwarmState:
+        """Advance ``steps`` control periods under the same ``setpoints``: what as many
+        :meth:`step` calls return (the hybrid loop's steps between two sensing
+        instants, when nothing the discrete layer owns changes). A backend may run
+        them compiled; the result is the same."""
+        state = self.state()
+        for _ in range(steps):
+            state = self.step(setpoints)
+        return state
+
     def state(self) -> SwarmState:
         """The current state (as returned by the last :meth:`step` or :meth:`reset`)."""
         if self._state is None:

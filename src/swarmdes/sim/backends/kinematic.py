@@ -16,9 +16,11 @@ from .._ufuncs import clip
 from ..controllers import CONTROL_RATE, Controller, MPCConfig, PIDGains, SwarmState
 from ..controllers.attitude import AttitudeGains
 from ..controllers.inner_model import rigid_body_response
+from ..controllers.state import Setpoints, as_setpoints
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError
 from ..dynamics import rotation_from_yaw
 from .base import Backend
+from .point_mass_native import PointMassLoop, point_mass_library
 
 try:
     import numpy as np
@@ -26,7 +28,7 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
     raise missing_extra("numpy", "sim") from _exc
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
+    from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["KinematicBackend", "TwinBackend"]
 
@@ -80,6 +82,84 @@ class KinematicBackend(Backend):
         self._zeros = _frozen(np.zeros((n, 3)))
         self._attitudes = self._zeros
         self._rotations = _frozen(np.broadcast_to(np.eye(3), (n, 3, 3)).copy())
+        # the compiled steps (False: not looked up yet; None: none, step in NumPy)
+        self._native: PointMassLoop | bool | None = False
+
+    def advance(self, setpoints: Setpoints | ArrayLike, steps: int) -> SwarmState:
+        """:meth:`Backend.advance`, in one compiled call per stretch of steps where the
+        controller and the avoidance filter allow it (:mod:`.point_mass_native`); a
+        step the filter changes runs through :meth:`step`. The same states, bit for
+        bit, as stepping."""
+        loop = self._loop()
+        state = self.state()
+        if loop is None:
+            return super().advance(setpoints, steps)
+        ctrl = self.controller
+        filt: Any = ctrl.acceleration_filter  # an Avoidance, when the loop can run it
+        check = getattr(filt, "compiled_check", None) if filt is not None else None
+        if filt is not None and check is None:
+            return super().advance(setpoints, steps)  # a filter the loop cannot run
+        sp = as_setpoints(setpoints, self.n_drones)
+        done = 0
+        while done < steps:
+            want = ctrl.native_steps(loop, sp, steps - done)
+            if want <= 0:
+                state = self.step(sp)
+                done += 1
+                continue
+            loop.use_check(check)
+            loop.p[...] = state.positions
+            loop.v[...] = state.velocities
+            self._load_plant(loop)
+            taken = loop.run(want)
+            if filt is not None:
+                filt.checks += taken
+            if taken:
+                ctrl.native_taken(loop, taken)
+                self._store_plant(loop)
+                self._steps += taken
+                state = SwarmState(
+                    self._steps * self.dt,
+                    loop.p.copy(),
+                    loop.v.copy(),
+                    self._attitudes,
+                    self._rotations,
+                    self._zeros,
+                )
+                self._state = state
+                done += taken
+            if taken < want:  # the filter changes this step's commands: in Python
+                state = self.step(sp)
+                done += 1
+        return state
+
+    def _loop(self) -> PointMassLoop | None:
+        loop = self._native
+        if loop is False:
+            lib = point_mass_library()
+            loop = self._native = (
+                None if lib is None else PointMassLoop(lib, self.n_drones, self.dt)
+            )
+            if loop is not None:
+                s = loop.struct
+                s.trust = int(self._trust_command)
+                for name, values in (
+                    ("pa_lo", self._a_lo[0]),
+                    ("pa_hi", self._a_hi[0]),
+                    ("v_max", self._v_max[0]),
+                ):
+                    loop.set_vector(name, values)
+        return self._native if isinstance(self._native, PointMassLoop) else None
+
+    def _load_plant(self, loop: PointMassLoop) -> None:
+        """The plant's part of the loop's state (the disturbance; the twin's lag)."""
+        disturbed = self._has_disturbance
+        loop.struct.disturbed = int(disturbed)
+        if disturbed:
+            loop.held[self.n_drones :] = self.disturbances
+
+    def _store_plant(self, loop: PointMassLoop) -> None:
+        """Take back the plant's part of the state after compiled steps."""
 
     def _reset(self, positions: NDArray[np.float64], yaws: NDArray[np.float64]) -> SwarmState:
         att = np.zeros((self.n_drones, 3))
@@ -160,6 +240,16 @@ class TwinBackend(KinematicBackend):
     def _reset(self, positions: NDArray[np.float64], yaws: NDArray[np.float64]) -> SwarmState:
         self._realised = np.zeros((self.n_drones, 3))
         return super()._reset(positions, yaws)
+
+    def _load_plant(self, loop: PointMassLoop) -> None:
+        super()._load_plant(loop)
+        s = loop.struct
+        s.twin, s.lag_w = 1, self._lag_weight
+        loop.set_vector("drag", self._drag[0])
+        loop.realised[...] = self._realised
+
+    def _store_plant(self, loop: PointMassLoop) -> None:
+        self._realised[...] = loop.realised
 
     def _advance(self, command: NDArray[np.float64]) -> SwarmState:
         state = self._state

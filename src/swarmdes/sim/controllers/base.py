@@ -141,6 +141,20 @@ class Controller(ABC):
     ) -> NDArray[np.float64]:
         """World-frame acceleration commands (N, 3), m/s^2, inside the limit box."""
 
+    def native_steps(self, loop: Any, setpoints: Setpoints, steps: int) -> int:
+        """How many of the next ``steps`` control steps a compiled point-mass loop
+        (:class:`~swarmdes.sim.backends.point_mass_native.PointMassLoop`) may compute
+        this controller's commands for, once this has loaded its settings and state
+        into ``loop``. 0 (the default) means none: the backend calls :meth:`compute`.
+        A controller says so only where the loop computes exactly what
+        :meth:`acceleration` would (before the filter)."""
+        return 0
+
+    def native_taken(self, loop: Any, taken: int) -> None:
+        """Take back the state ``loop`` left after ``taken`` compiled steps (at least
+        one): ``last_acceleration`` and the controller's own memory."""
+        self.last_acceleration = loop.last.copy()
+
     def _reset(self, n_drones: int) -> None:  # noqa: B027 - optional hook
         """Subclass hook: clear internal state for ``n_drones`` drones."""
 

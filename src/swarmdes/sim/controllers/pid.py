@@ -130,6 +130,39 @@ class PIDController(Controller):
             self._integral = clip(integral + step, self._ilim_lo_n, self._ilim_hi_n)
         return acc
 
+    def native_steps(self, loop: Any, setpoints: Setpoints, steps: int) -> int:
+        # The compiled loop is this class's acceleration() on acceleration output; a
+        # subclass may compute something else, and a fresh swarm size resets first.
+        if type(self) is not PIDController or self.attitude is not None:
+            return 0
+        if self.n_drones != loop.n:
+            return 0
+        if loop.configured_by is not self:
+            s = loop.struct
+            s.command, s.integrating = 0, int(self._integrating)
+            s.ilim, s.izone = self._ilim, self.gains.integral_zone
+            for name, values in (
+                ("kp", self._kp),
+                ("kv", self._kv),
+                ("ki_dt", self._ki_dt),
+                ("sp_lo", -self.speed_limit),
+                ("sp_hi", self.speed_limit),
+                ("a_lo", self.accel_lower),
+                ("a_hi", self.accel_upper),
+            ):
+                loop.set_vector(name, values)
+            loop.configured_by = self
+        loop.sp[...] = setpoints.positions
+        if setpoints.velocities is not None:
+            loop.sp_vel[...] = setpoints.velocities
+        loop.use_velocity_feedforward(setpoints.velocities is not None)
+        loop.integral[...] = self._integral
+        return steps
+
+    def native_taken(self, loop: Any, taken: int) -> None:
+        super().native_taken(loop, taken)
+        self._integral = loop.integral.copy()
+
     def stats(self) -> dict[str, Any]:
         out = super().stats()
         out["gains"] = self.gains.to_dict()
