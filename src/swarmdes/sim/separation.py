@@ -40,6 +40,7 @@ and they are returned unchanged.
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -208,9 +209,22 @@ class SafetyFilter:
         if np.any(self._lo > self._hi):
             raise ModelError("safety filter: lower bound above upper bound")
         self._pairs = list(combinations(range(n), 2))
-        self._ca = require("casadi", "sim")
-        if not self._ca.has_conic(self.solver):
-            raise ModelError(f"safety filter: solver={self.solver!r} is not a CasADi conic plugin")
+        # CasADi is imported when the first QP is built (most runs never need one):
+        # only whether it is installed is checked here.
+        if importlib.util.find_spec("casadi") is None:
+            raise missing_extra("casadi", "sim")
+        self._casadi: Any = None
+
+    @property
+    def _ca(self) -> Any:
+        if self._casadi is None:
+            ca = require("casadi", "sim")
+            if not ca.has_conic(self.solver):
+                raise ModelError(
+                    f"safety filter: solver={self.solver!r} is not a CasADi conic plugin"
+                )
+            self._casadi = ca
+        return self._casadi
 
     # --- constraints ------------------------------------------------------------------
     def _rows(
