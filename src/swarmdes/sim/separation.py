@@ -45,6 +45,7 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from itertools import combinations
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal
 
 from ..foundation.errors import ModelError
@@ -211,8 +212,13 @@ class SafetyFilter:
         self._pairs = list(combinations(range(n), 2))
         # CasADi is imported when the first QP is built (most runs never need one):
         # only whether it is installed is checked here.
-        if importlib.util.find_spec("casadi") is None:
+        found = importlib.util.find_spec("casadi")
+        if found is None:
             raise missing_extra("casadi", "sim")
+        # a name CasADi ships no plugin library for is refused now, not at the first QP
+        where = [Path(d) for d in (found.submodule_search_locations or ())]
+        if where and not any(d.glob(f"*casadi_conic_{self.solver}.*") for d in where):
+            raise ModelError(f"safety filter: solver={self.solver!r} is not a CasADi conic plugin")
         self._casadi: Any = None
 
     @property
