@@ -217,7 +217,7 @@ class SafetyFilter:
             raise missing_extra("casadi", "sim")
         # a name CasADi ships no plugin library for is refused now, not at the first QP
         where = [Path(d) for d in (found.submodule_search_locations or ())]
-        if where and not any(d.glob(f"*casadi_conic_{self.solver}.*") for d in where):
+        if where and not any(any(d.glob(f"*casadi_conic_{self.solver}.*")) for d in where):
             raise ModelError(f"safety filter: solver={self.solver!r} is not a CasADi conic plugin")
         self._casadi: Any = None
 
