@@ -195,7 +195,9 @@ def run_sim_benchmark(
     and on this VM the CPU speed varies by tens of percent between runs), and
     ``rtf_median`` is the median real-time factor over the repeats. With ``lost``
     (and PyBullet and MPC among the combinations) the same run then prints
-    :func:`run_lost_benchmark`: whole mission runs with 1 and with 4 drones lost.
+    :func:`run_lost_benchmark`: whole mission runs with 1 and with 4 drones lost, and
+    :func:`~.sim_goals.run_mission_goals`: the mission command in fresh processes
+    against the speed goals and this run's 10-drone floor.
     """
     from ..sim.controllers import MPCConfig
 
@@ -235,6 +237,14 @@ def run_sim_benchmark(
     if lost and "pybullet" in backends and "mpc" in controllers:
         print()
         run_lost_benchmark(seconds, "pybullet", "mpc", print_table=print_table)
+        # the issue's goals, on the mission command itself, against this run's floor
+        from .sim_goals import format_goals, run_mission_goals
+
+        floor = floors.get(10, (physics_floor(10, seconds),))[0]
+        goals = run_mission_goals(floor, repeat=repeat)
+        if print_table:
+            print()
+            print(format_goals(goals, floor))
     return rows
 
 

@@ -1,0 +1,108 @@
+"""The simulator's speed goals, measured on whole mission runs in fresh processes.
+
+Each row is one command a user types, ``swarmdes simulate --drones 10 --estimate 1,6,11
+--start 11 --json --backend B --controller C``, run in a fresh interpreter so that every
+start-up cost the command pays is in the figure: ``cpu_seconds`` is the process CPU time
+of :func:`swarmdes.sim.hybrid.simulate` (building the supervisors, the plant and the
+controller included) for ``sim_seconds`` simulated. The goals (docs/simulation.md, "Where
+the time of a mission run goes"): kinematic + PID at least 500x real time, kinematic +
+MPC at least 200x, PyBullet + MPC at most 5x the bare-physics floor per 240 Hz step, the
+floor measured by the caller in the same run (:func:`swarmdes.bench.sim.physics_floor`).
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+__all__ = ["MISSION_ARGS", "GOALS", "run_mission_goals", "format_goals"]
+
+#: The mission command's arguments (after ``swarmdes simulate``).
+MISSION_ARGS: tuple[str, ...] = (
+    "--drones", "10", "--estimate", "1,6,11", "--start", "11", "--json",
+)  # fmt: skip
+
+#: (backend, controller) -> (kind, figure): "rtf" a least real-time factor, "floor" a
+#: largest ratio of CPU per step to the bare-physics floor.
+GOALS: dict[tuple[str, str], tuple[str, float]] = {
+    ("kinematic", "pid"): ("rtf", 500.0),
+    ("kinematic", "mpc"): ("rtf", 200.0),
+    ("pybullet", "mpc"): ("floor", 5.0),
+}
+
+_RATE = 240.0
+
+
+def _one(backend: str, controller: str) -> dict[str, Any]:
+    cmd = [sys.executable, "-m", "swarmdes.cli", "simulate", *MISSION_ARGS]
+    cmd += ["--backend", backend, "--controller", controller]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+        raise RuntimeError(f"swarmdes simulate --backend {backend} failed: {last}")
+    out = json.loads(proc.stdout)
+    return {"sim_s": float(out["sim_seconds"]), "cpu_s": float(out["cpu_seconds"])}
+
+
+def run_mission_goals(
+    floor_us: float | None,
+    combos: Sequence[tuple[str, str]] = tuple(GOALS),
+    repeat: int = 3,
+) -> list[dict[str, Any]]:
+    """Run each combination ``repeat`` times in fresh processes; return one row each:
+    backend, controller, sim_s, cpu_s (best), cpu_s_median, us_per_step, rtf,
+    floor_ratio (None without ``floor_us``), goal and met."""
+    rows = []
+    for backend, controller in combos:
+        runs = [_one(backend, controller) for _ in range(repeat)]
+        best = min(runs, key=lambda r: r["cpu_s"])
+        steps = best["sim_s"] * _RATE
+        us = 1e6 * best["cpu_s"] / steps
+        rtf = best["sim_s"] / max(best["cpu_s"], 1e-9)
+        ratio = us / floor_us if floor_us else None
+        kind, figure = GOALS.get((backend, controller), ("rtf", 0.0))
+        if kind == "rtf":
+            met: bool | None = rtf >= figure
+            goal = f">= {figure:g}x real time"
+        else:
+            met = None if ratio is None else ratio <= figure
+            goal = f"<= {figure:g}x floor"
+        rows.append(
+            {
+                "backend": backend,
+                "controller": controller,
+                "sim_s": best["sim_s"],
+                "cpu_s": best["cpu_s"],
+                "cpu_s_median": statistics.median(r["cpu_s"] for r in runs),
+                "us_per_step": us,
+                "rtf": rtf,
+                "floor_ratio": ratio,
+                "goal": goal,
+                "met": met,
+            }
+        )
+    return rows
+
+
+def format_goals(rows: Sequence[dict[str, Any]], floor_us: float | None) -> str:
+    """The rows as a text table, with the floor they are measured against."""
+    floor = f"{floor_us:.1f} us/step" if floor_us else "not measured"
+    lines = [
+        f"whole mission runs, fresh process each: swarmdes simulate {' '.join(MISSION_ARGS)}",
+        f"(bare-physics floor of this run: {floor})",
+        f"{'backend':<10} {'controller':<10} {'sim s':>6} {'cpu s':>7} {'median':>7} "
+        f"{'us/step':>8} {'RTF':>8} {'x floor':>8}  goal",
+    ]
+    for r in rows:
+        ratio = f"{r['floor_ratio']:>7.1f}x" if r["floor_ratio"] is not None else f"{'-':>8}"
+        verdict = {True: "met", False: "NOT met", None: "no floor"}[r["met"]]
+        lines.append(
+            f"{r['backend']:<10} {r['controller']:<10} {r['sim_s']:>6.1f} {r['cpu_s']:>7.3f} "
+            f"{r['cpu_s_median']:>7.3f} {r['us_per_step']:>8.1f} {r['rtf']:>7.1f}x {ratio}  "
+            f"{r['goal']}: {verdict}"
+        )
+    return "\n".join(lines)
