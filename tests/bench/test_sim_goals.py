@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("numpy")
 
-from swarmdes.bench.sim_goals import format_goals, run_mission_goals  # noqa: E402
+from swarmdes.bench.sim_goals import format_goals, run_mission_goals
 
 
 def test_a_goal_row_is_the_mission_command_measured_in_a_fresh_process() -> None:
