@@ -1,4 +1,5 @@
-"""The ellipsoid separation metric and the CBF safety filter (one qpOASES QP per step)."""
+"""The ellipsoid separation metric and the CBF safety filter (one QP per step: DAQP by
+default, or a CasADi conic plugin such as qpOASES)."""
 
 from __future__ import annotations
 
@@ -81,8 +82,9 @@ def test_head_on_breaches_without_the_filter() -> None:
     assert np.allclose(p, HEAD_ON[::-1], atol=0.05)
 
 
-def test_head_on_never_breaches_with_the_filter() -> None:
-    filt = SafetyFilter(2, lower=LO, upper=HI)
+@pytest.mark.parametrize("solver", ["auto", "qpoases"])
+def test_head_on_never_breaches_with_the_filter(solver: str) -> None:
+    filt = SafetyFilter(2, lower=LO, upper=HI, solver=solver)
     worst, _p, _path, slack = fly(HEAD_ON, HEAD_ON[::-1].copy(), 8.0, filt)
     assert worst >= 1.0
     assert slack < 1e-6
@@ -123,12 +125,13 @@ def test_nominal_is_returned_untouched_when_nothing_is_active() -> None:
     assert res.solved and np.allclose(res.commands, np.clip(u * 10, LO, HI), atol=1e-7)
 
 
-def test_halfspace_is_never_crossed() -> None:
+@pytest.mark.parametrize("solver", ["auto", "qpoases"])
+def test_halfspace_is_never_crossed(solver: str) -> None:
     # drone 0 wants to fly east to x = 1, but the border x <= 0.5 is not enabled
     p0 = np.array([[-1.0, 0.0, 1.0], [3.0, 3.0, 1.0]])
     goals = np.array([[1.0, 0.0, 1.0], [3.0, 3.0, 1.0]])
     border = (Halfspace(0, (1.0, 0.0, 0.0), 0.5),)
-    filt = SafetyFilter(2, lower=LO, upper=HI)
+    filt = SafetyFilter(2, lower=LO, upper=HI, solver=solver)
     _w, p, path, _s = fly(p0, goals, 5.0, filt, border)
     xs = np.array([q[0, 0] for q in path])
     assert xs.max() <= 0.5 + 1e-9

@@ -32,15 +32,24 @@ whenever the hard constraints can be met with multipliers below ``w``); a positi
 slack is reported. Half-space constraints
 ``n · p_d <= b`` (a zone border the drone's supervisor has not enabled) are CBFs of
 the same order without slack: the filter never moves a drone across them. It is ONE
-QP per control step, solved by CasADi's ``conic`` interface with qpOASES, the solver
-the MPC uses; when the nominal commands satisfy every constraint the QP is skipped
-and they are returned unchanged.
+QP per control step; when the nominal commands satisfy every constraint the QP is
+skipped and they are returned unchanged.
+
+**Solvers.** By default the QP goes straight to DAQP (Arnström, Bemporad & Axehill,
+"A dual active-set solver for embedded quadratic programming using recursive LDLᵀ
+updates", IEEE TAC 67(8), 2022; PyPI ``daqp``, part of the ``sim`` extra): a dense
+dual active-set solver whose Python call costs tens of µs on this small dense QP,
+where CasADi's ``conic`` call machinery costs about half a millisecond. Any CasADi
+conic plugin (qpOASES, the solver the MPC uses, OSQP, ...) stays selectable and is
+the fallback when ``daqp`` is not installed; both give the same optimum (the QP is
+strictly convex).
 """
 
 from __future__ import annotations
 
 import contextlib
 import importlib.util
+import operator
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -145,6 +154,9 @@ class Halfspace:
             raise ModelError(f"half-space of drone {self.drone}: normal {self.normal!r} invalid")
         if not np.isfinite(self.offset):
             raise ModelError(f"half-space of drone {self.drone}: offset must be finite")
+        # a tuple of floats, whatever sequence was given: a half-space never changes
+        # (the filter keeps the arrays of the last half-spaces it was given)
+        object.__setattr__(self, "normal", (float(n[0]), float(n[1]), float(n[2])))
 
 
 @dataclass(frozen=True)
@@ -164,6 +176,88 @@ class FilterResult:
     solve_s: float
 
 
+#: DAQP's flags for a constraint of its initial active set, at its lower bound
+#: (``DAQP_ACTIVE | DAQP_LOWER`` in DAQP's ``constants.h``).
+_DAQP_ACTIVE_AT_LOWER = 3
+
+
+class _DaqpQP:
+    """The filter's QP in DAQP's dense form, in arrays reused from one solve to the next.
+
+    The variables are ``x = (u (3N), s (P))``; DAQP minimizes ``½ xᵀHx + fᵀx`` with the
+    simple bounds first (the command box, ``s >= 0``), then the rows of ``A`` (``P`` pair
+    rows, then one row per half-space), every row bounded below only. ``H = 2 I``: DAQP
+    sees that it is diagonal and skips its Cholesky factorization. Only what changes is
+    written per solve: the pair gradients, ``-2 u_nom``, the box and the row bounds; the
+    half-space rows only when the half-spaces change.
+    """
+
+    def __init__(self, n_drones: int, i_idx: NDArray[np.intp], j_idx: NDArray[np.intp]) -> None:
+        nu, m = 3 * n_drones, len(i_idx)
+        self.nu, self.m, self.nx = nu, m, nu + m
+        self.hess = 2.0 * np.eye(self.nx)
+        self.cost = np.zeros(self.nx)
+        xyz = np.arange(3)
+        row0 = np.arange(m)[:, None] * self.nx
+        self._at_i = (row0 + 3 * i_idx[:, None] + xyz).ravel()
+        self._at_j = (row0 + 3 * j_idx[:, None] + xyz).ravel()
+        self._capacity = -1
+        self._hs_filled: object = None
+        self._grow(0)
+
+    def _grow(self, k: int) -> None:
+        """Buffers for ``k`` half-space rows (the old ones when they are large enough)."""
+        if k <= self._capacity:
+            return
+        cap = max(k, 2 * self._capacity, 8)
+        nu, m, nx = self.nu, self.m, self.nx
+        self.a = np.zeros((m + cap, nx))
+        self.a[np.arange(m), nu + np.arange(m)] = 1.0  # + s_ij in pair row ij
+        self.lower = np.zeros(nx + m + cap)  # s >= 0 stays in place
+        self.upper = np.full(nx + m + cap, np.inf)  # every row is bounded below only
+        # The slacks start on their bound: DAQP's active set then begins where the
+        # optimum almost always is (every slack 0) instead of adding the P bounds one
+        # iteration at a time (tens of iterations instead of a handful); only the path
+        # of the dual active-set method changes, not the optimum.
+        self.sense = np.zeros(nx + m + cap, dtype=np.intc)
+        self.sense[nu:nx] = _DAQP_ACTIVE_AT_LOWER
+        self._capacity = cap
+        self._hs_filled = None
+
+    def load(
+        self,
+        u_nom: NDArray[np.float64],
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        grad: NDArray[np.float64],
+        lb: NDArray[np.float64],
+        hs: tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]],
+        hs_bound: NDArray[np.float64],
+        slack_weight: float,
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.intc]]:
+        """Write one QP; returns the ``(A, upper, lower, sense)`` views to solve with."""
+        drones, normals, _offsets = hs
+        k = len(drones)
+        self._grow(k)
+        nu, m, nx = self.nu, self.m, self.nx
+        a = self.a
+        np.put(a, self._at_i, grad)
+        np.put(a, self._at_j, -grad)
+        if self._hs_filled is not hs:  # the rows depend on the half-spaces only
+            a[m : m + k, :nu] = 0.0
+            row0 = (m + np.arange(k))[:, None] * nx
+            np.put(a, (row0 + 3 * drones[:, None] + np.arange(3)).ravel(), -normals)
+            self._hs_filled = hs
+        self.cost[:nu] = -2.0 * u_nom.ravel()
+        self.cost[nu:] = slack_weight
+        self.lower[:nu] = lo.ravel()
+        self.upper[:nu] = hi.ravel()
+        self.lower[nx : nx + m] = lb
+        self.lower[nx + m : nx + m + k] = hs_bound
+        end = nx + m + k
+        return a[: m + k], self.upper[:end], self.lower[:end], self.sense[:end]
+
+
 @dataclass(eq=False)
 class SafetyFilter:
     """The CBF safety filter for ``n_drones`` drones (see the module docstring).
@@ -173,6 +267,15 @@ class SafetyFilter:
     ``margin``: the ellipsoid is inflated by this fraction inside the filter, so that
     the discrete-time flight keeps ``r >= 1``; ``slack_weight``: ``w``; ``tolerance``:
     a constraint counts as satisfied by the nominal commands when violated by less.
+
+    ``solver``: ``"auto"`` (the default) means ``"daqp"`` when the ``daqp`` package can
+    be imported and ``"qpoases"`` otherwise; ``"daqp"`` calls DAQP directly (CasADi is
+    then never imported, and CasADi's own DAQP plugin, the same solver behind CasADi's
+    call machinery, is not reachable by this name); any other name is a CasADi
+    ``conic`` plugin (``"qpoases"``, ``"osqp"``, ...), refused at construction when
+    CasADi ships no plugin of that name. ``solver_options``: DAQP's settings
+    (``primal_tol``, ``iter_limit``, ...; keyword arguments of ``daqp.solve``) or the
+    CasADi plugin's options. :attr:`qp_solver` names the solver in use.
     """
 
     n_drones: int
@@ -184,7 +287,7 @@ class SafetyFilter:
     margin: float = 0.05
     slack_weight: float = 1e4
     tolerance: float = 1e-9
-    solver: str = "qpoases"
+    solver: str = "auto"
     solver_options: dict[str, Any] = field(default_factory=dict)
     solve_times: list[float] = field(default_factory=list, init=False)
     n_skipped: int = field(default=0, init=False)
@@ -209,7 +312,28 @@ class SafetyFilter:
         ).copy()
         if np.any(self._lo > self._hi):
             raise ModelError("safety filter: lower bound above upper bound")
+        self._w = self.ellipsoid.inverse_squares
         self._pairs = list(combinations(range(n), 2))
+        i_idx, j_idx = np.triu_indices(n, 1)  # the order of self._pairs
+        self._pi: NDArray[np.intp] = i_idx
+        self._pj: NDArray[np.intp] = j_idx
+        self._hs_key: tuple[Halfspace, ...] = ()
+        self._hs: tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]] = (
+            np.zeros(0, dtype=np.intp),
+            np.zeros((0, 3)),
+            np.zeros(0),
+        )
+        self._casadi: Any = None
+        self._daqp: Any = None
+        name = self.solver
+        if name == "auto":
+            name = "daqp" if importlib.util.find_spec("daqp") is not None else "qpoases"
+        self._qp_solver = name
+        if name == "daqp":
+            self._daqp = require("daqp", "sim")
+            self._qp = _DaqpQP(n, i_idx, j_idx)
+            self._check_daqp_options()
+            return
         # CasADi is imported when the first QP is built (most runs never need one):
         # only whether it is installed is checked here.
         found = importlib.util.find_spec("casadi")
@@ -217,56 +341,105 @@ class SafetyFilter:
             raise missing_extra("casadi", "sim")
         # a name CasADi ships no plugin library for is refused now, not at the first QP
         where = [Path(d) for d in (found.submodule_search_locations or ())]
-        if where and not any(any(d.glob(f"*casadi_conic_{self.solver}.*")) for d in where):
-            raise ModelError(f"safety filter: solver={self.solver!r} is not a CasADi conic plugin")
-        self._casadi: Any = None
+        if where and not any(any(d.glob(f"*casadi_conic_{name}.*")) for d in where):
+            raise ModelError(f"safety filter: solver={name!r} is not a CasADi conic plugin")
+
+    @property
+    def qp_solver(self) -> str:
+        """The solver in use: ``"daqp"`` (direct) or the name of a CasADi conic plugin."""
+        return self._qp_solver
+
+    def _check_daqp_options(self) -> None:
+        """Refuse a setting ``daqp.solve`` does not know now, not at the first QP."""
+        try:
+            self._daqp.solve(
+                np.eye(1), np.zeros(1), np.zeros((0, 1)), np.ones(1), -np.ones(1),
+                **self.solver_options,
+            )  # fmt: skip
+        except TypeError:
+            names = ", ".join(sorted(map(str, self.solver_options)))
+            raise ModelError(
+                f"safety filter: solver_options {names} not all DAQP settings"
+            ) from None
 
     @property
     def _ca(self) -> Any:
         if self._casadi is None:
             ca = require("casadi", "sim")
-            if not ca.has_conic(self.solver):
+            if not ca.has_conic(self._qp_solver):
                 raise ModelError(
-                    f"safety filter: solver={self.solver!r} is not a CasADi conic plugin"
+                    f"safety filter: solver={self._qp_solver!r} is not a CasADi conic plugin"
                 )
             self._casadi = ca
         return self._casadi
 
     # --- constraints ------------------------------------------------------------------
+    def _halfspaces(
+        self, halfspaces: Sequence[Halfspace]
+    ) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+        """``(drones, normals (K, 3), offsets)`` of ``halfspaces``.
+
+        A caller passes the same half-spaces on step after step (they change with the
+        discrete state only), so the arrays of the last ones are kept: a
+        :class:`Halfspace` is immutable, hence the same objects mean the same arrays.
+        """
+        last = self._hs_key
+        if len(halfspaces) == len(last) and all(map(operator.is_, halfspaces, last)):
+            return self._hs
+        key = tuple(halfspaces)
+        for half in key:
+            if not 0 <= half.drone < self.n_drones:
+                raise ModelError(f"half-space for drone {half.drone} of {self.n_drones}")
+        self._hs = (
+            np.array([h.drone for h in key], dtype=np.intp),
+            np.array([h.normal for h in key], dtype=float).reshape(-1, 3),
+            np.array([h.offset for h in key], dtype=float),
+        )
+        self._hs_key = key
+        return self._hs
+
     def _rows(
-        self, p: NDArray[np.float64], v: NDArray[np.float64], halfspaces: Sequence[Halfspace]
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-        """Pair gradients G (P, 3) on ``u_i - u_j``, pair bounds (P,), half-space rows."""
-        w = self.ellipsoid.inverse_squares
-        i_idx = np.array([i for i, _ in self._pairs], dtype=int)
-        j_idx = np.array([j for _, j in self._pairs], dtype=int)
-        d = p[i_idx] - p[j_idx]
-        h = np.einsum("pk,k,pk->p", d, w, d) - (1.0 + self.margin) ** 2
+        self,
+        p: NDArray[np.float64],
+        v: NDArray[np.float64],
+        u: NDArray[np.float64],
+        halfspaces: Sequence[Halfspace],
+    ) -> tuple[NDArray[np.float64], ...]:
+        """The constraints at ``(p, v)`` and what ``u`` makes of them.
+
+        Returns the pair gradients ``G`` (P, 3) on ``u_i - u_j``, the pair bounds (P,),
+        ``G · (u_i - u_j)`` (P,), the bounds on ``-n_k · u_(d_k)`` of the half-spaces
+        (K,) and ``-n_k · u_(d_k)`` (K,) (their arrays: :meth:`_halfspaces`).
+        """
+        w = self._w
+        # one gather for positions, velocities and commands (N, 9): small NumPy calls
+        # cost microseconds each, whatever their size
+        state = np.concatenate((p, v, u), axis=1)
+        diff = state[self._pi] - state[self._pj]
+        d, dv, du = diff[:, :3], diff[:, 3:6], diff[:, 6:]
+        h = (d * d) @ w - (1.0 + self.margin) ** 2
         grad = 2.0 * d * w  # dh/dd
         a = self.alpha
         if self.dynamics == "velocity":
             lb = -a * h  # grad·(u_i - u_j) >= -α h
         else:
-            dv = v[i_idx] - v[j_idx]
-            hdot = np.einsum("pk,pk->p", grad, dv)
-            lb = -2.0 * np.einsum("pk,k,pk->p", dv, w, dv) - 2.0 * a * hdot - a * a * h
-        hs = np.zeros((len(halfspaces), 5))  # drone, n (3), bound on -n·u
-        for k, half in enumerate(halfspaces):
-            if not 0 <= half.drone < self.n_drones:
-                raise ModelError(f"half-space for drone {half.drone} of {self.n_drones}")
-            n_k = np.asarray(half.normal, dtype=float)
-            g = half.offset - float(n_k @ p[half.drone])
-            if self.dynamics == "velocity":
-                bound = -a * g
-            else:
-                bound = 2.0 * a * float(n_k @ v[half.drone]) - a * a * g
-            hs[k] = (half.drone, *n_k, bound)
-        return grad, lb, hs
+            hdot = (grad * dv).sum(axis=1)
+            lb = -2.0 * ((dv * dv) @ w) - 2.0 * a * hdot - a * a * h
+        pair_val = (grad * du).sum(axis=1)
+        drones, normals, offsets = self._halfspaces(halfspaces)
+        own = state[drones]
+        g = offsets - (normals * own[:, :3]).sum(axis=1)
+        if self.dynamics == "velocity":
+            bound = -a * g
+        else:
+            bound = 2.0 * a * (normals * own[:, 3:6]).sum(axis=1) - a * a * g
+        return grad, lb, pair_val, bound, -(normals * own[:, 6:]).sum(axis=1)
 
     def _solver(self, key: tuple[int, ...]) -> Any:
         if key in self._solvers:
             return self._solvers[key]
         ca = self._ca
+        solver = self._qp_solver
         n, m = 3 * self.n_drones, len(self._pairs)
         rows: list[int] = []
         cols: list[int] = []
@@ -281,11 +454,11 @@ class SafetyFilter:
         # the nonzeros of a CasADi matrix are in column-major order
         order = np.lexsort((np.array(rows), np.array(cols)))
         hess = ca.DM(ca.Sparsity.diag(n + m), np.full(n + m, 2.0))
-        opts = {"printLevel": "none", "error_on_fail": False} if self.solver == "qpoases" else {}
+        opts = {"printLevel": "none", "error_on_fail": False} if solver == "qpoases" else {}
         opts.update(self.solver_options)
-        with _quiet(self.solver == "qpoases"):
+        with _quiet(solver == "qpoases"):
             conic = ca.conic(
-                f"cbf_{len(self._solvers)}", self.solver, {"h": hess.sparsity(), "a": sp}, opts
+                f"cbf_{len(self._solvers)}", solver, {"h": hess.sparsity(), "a": sp}, opts
             )
         entry = (conic, sp, order, hess, n_rows)
         self._solvers[key] = entry
@@ -306,38 +479,76 @@ class SafetyFilter:
 
         ``lower``/``upper`` (N, 3) replace the command box for this step only (the
         caller's state-dependent box, e.g. what keeps each velocity inside its speed
-        limit); each must lie inside the filter's own box."""
+        limit); each must lie inside the filter's own box. When the solver fails
+        (``success`` False: e.g. a half-space that the box does not let a drone keep)
+        the commands are whatever the solver left, not a safe answer."""
         n = self.n_drones
         p = np.asarray(positions, dtype=float).reshape(n, 3)
         v = np.asarray(velocities, dtype=float).reshape(n, 3)
         u_nom = np.asarray(nominal, dtype=float).reshape(n, 3)
         lo = self._lo if lower is None else np.asarray(lower, dtype=float).reshape(n, 3)
         hi = self._hi if upper is None else np.asarray(upper, dtype=float).reshape(n, 3)
-        if np.any(lo > hi):
+        if (lo > hi).any():
             raise ModelError("safety filter: this step's lower bound is above its upper bound")
-        grad, lb, hs = self._rows(p, v, halfspaces)
-        i_idx = [i for i, _ in self._pairs]
-        j_idx = [j for _, j in self._pairs]
-        pair_val = np.einsum("pk,pk->p", grad, u_nom[i_idx] - u_nom[j_idx]) if self._pairs else lb
-        hs_drones = hs[:, 0].astype(int)
-        hs_val = -np.einsum("kd,kd->k", hs[:, 1:4], u_nom[hs_drones]) if len(hs) else hs[:, 4]
-        inside = np.all(u_nom >= lo - self.tolerance) and np.all(u_nom <= hi + self.tolerance)
+        grad, lb, pair_val, hs_bound, hs_val = self._rows(p, v, u_nom, halfspaces)
+        tol = self.tolerance
         if (
-            inside
-            and np.all(pair_val >= lb - self.tolerance)
-            and np.all(hs_val >= hs[:, 4] - self.tolerance)
+            (u_nom >= lo - tol).all()
+            and (u_nom <= hi + tol).all()
+            and (pair_val >= lb - tol).all()
+            and (hs_val >= hs_bound - tol).all()
         ):
             self.n_skipped += 1
             return FilterResult(u_nom.copy(), False, True, 0.0, 0.0)
+        if self._daqp is not None:
+            x, success, elapsed = self._solve_daqp(u_nom, lo, hi, grad, lb, hs_bound)
+        else:
+            x, success, elapsed = self._solve_casadi(u_nom, lo, hi, grad, lb, hs_bound)
+        self.solve_times.append(elapsed)
+        slack = float(x[3 * n :].max()) if self._pairs else 0.0
+        return FilterResult(x[: 3 * n].reshape(n, 3), True, success, max(slack, 0.0), elapsed)
+
+    def _solve_daqp(
+        self,
+        u_nom: NDArray[np.float64],
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        grad: NDArray[np.float64],
+        lb: NDArray[np.float64],
+        hs_bound: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], bool, float]:
+        qp = self._qp
+        a, upper, lower, sense = qp.load(
+            u_nom, lo, hi, grad, lb, self._hs, hs_bound, self.slack_weight
+        )
+        start = time.perf_counter()
+        x, _fval, exitflag, _info = self._daqp.solve(
+            qp.hess, qp.cost, a, upper, lower, sense, **self.solver_options
+        )
+        elapsed = time.perf_counter() - start
+        # DAQP's exit flags: > 0 an optimum, < 0 a failure (infeasible, cycling,
+        # iteration limit, ...: DAQP's constants.h)
+        return np.asarray(x, dtype=float), int(exitflag) > 0, elapsed
+
+    def _solve_casadi(
+        self,
+        u_nom: NDArray[np.float64],
+        lo: NDArray[np.float64],
+        hi: NDArray[np.float64],
+        grad: NDArray[np.float64],
+        lb: NDArray[np.float64],
+        hs_bound: NDArray[np.float64],
+    ) -> tuple[NDArray[np.float64], bool, float]:
+        hs_drones, hs_normals, _ = self._hs
         conic, sp, order, hess, _n_rows = self._solver(tuple(int(d) for d in hs_drones))
-        m = len(self._pairs)
+        n, m = self.n_drones, len(self._pairs)
         vals = np.concatenate(
-            [np.hstack([grad, -grad, np.ones((m, 1))]).ravel(), -hs[:, 1:4].ravel()]
+            [np.hstack([grad, -grad, np.ones((m, 1))]).ravel(), -hs_normals.ravel()]
         )
         ca = self._ca
         a_dm = ca.DM(sp, vals[order])
         big = 1e20
-        lba = np.r_[lb, hs[:, 4]]
+        lba = np.r_[lb, hs_bound]
         lbx = np.r_[np.maximum(lo.ravel(), -big), np.zeros(m)]
         ubx = np.r_[np.minimum(hi.ravel(), big), np.full(m, big)]
         start = time.perf_counter()
@@ -352,11 +563,8 @@ class SafetyFilter:
             x0=np.r_[np.clip(u_nom.ravel(), lbx[: 3 * n], ubx[: 3 * n]), np.zeros(m)],
         )
         elapsed = time.perf_counter() - start
-        self.solve_times.append(elapsed)
         x = np.asarray(res["x"]).ravel()
-        success = bool(conic.stats().get("success", False))
-        slack = float(x[3 * n :].max()) if m else 0.0
-        return FilterResult(x[: 3 * n].reshape(n, 3), True, success, max(slack, 0.0), elapsed)
+        return x, bool(conic.stats().get("success", False)), elapsed
 
     def stats(self) -> dict[str, Any]:
         t = self.solve_times
