@@ -223,7 +223,7 @@ def test_pybullet_applies_rotor_forces_like_the_rigid_body_model():
 
 
 def test_pybullet_loads_our_urdf_with_the_crazyflie_mass_and_inertia():
-    with make_backend("pybullet", 1, "pid") as sim:
+    with make_backend("pybullet", 1, "pid", native=False) as sim:
         info = pybullet.getDynamicsInfo(sim.body_ids[0], -1, physicsClientId=sim._client)
     assert info[0] == pytest.approx(P.mass)
     assert info[2] == pytest.approx((P.ixx, P.iyy, P.izz))

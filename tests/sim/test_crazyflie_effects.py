@@ -159,7 +159,7 @@ def test_pybullet_drag_decelerates_a_coasting_drone_and_motor_lag_delays_thrust(
     h = P.hover_rpm
     hover = np.full((1, 4), h)
     # Coasting at 1 m/s with hover thrust: drag decelerates at about 0.206 m/s^2.
-    with make_backend("pybullet", 1, _OpenLoop(hover), ground=False) as sim:
+    with make_backend("pybullet", 1, _OpenLoop(hover), ground=False, native=False) as sim:
         sim.reset([[0.0, 0.0, 1.0]])
         sim._p.resetBaseVelocity(
             sim.body_ids[0], [1.0, 0, 0], [0, 0, 0], physicsClientId=sim._client

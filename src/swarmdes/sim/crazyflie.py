@@ -378,15 +378,19 @@ def _f(x: float) -> str:
     return f"{x:.9g}"
 
 
-def urdf_text(params: CrazyflieParams | None = None) -> str:
+def urdf_text(params: CrazyflieParams | None = None, *, visual: bool = True) -> str:
     """Our URDF of a Crazyflie 2.x: one rigid link (no rotor links).
 
     The rotors are not separate bodies: the backend applies each rotor's thrust to the
     base link at the rotor's body-frame position, which is equivalent for a rigid
     airframe and keeps the multibody small. The visual geometry (hub, two diagonal arms,
     four rotor discs) only serves the GUI; collision is the bounding cylinder of [CF2X].
+    ``visual=False`` leaves it out: a headless run loads a body in about 0.2 ms instead
+    of 1.4 ms, with bitwise the same dynamics (tests/sim/test_pybullet_native.py).
     """
     p = params or CrazyflieParams()
+    if not visual:
+        return _strip_visuals(urdf_text(p))
     arm_len = 2.0 * p.arm
     rotors = "\n".join(
         f"""    <visual>
@@ -434,6 +438,20 @@ def urdf_text(params: CrazyflieParams | None = None) -> str:
   </link>
 </robot>
 """
+
+
+def _strip_visuals(text: str) -> str:
+    """``text`` without its ``<visual>`` elements (and their lines)."""
+    out: list[str] = []
+    inside = False
+    for line in text.splitlines(keepends=True):
+        if "<visual>" in line:
+            inside = True
+        if not inside:
+            out.append(line)
+        if "</visual>" in line:
+            inside = False
+    return "".join(out)
 
 
 #: A fresh private directory, made once per process when the usual cache is not safe.
@@ -492,7 +510,10 @@ def _holds(path: Path, text: str) -> bool:
 
 
 def write_urdf(
-    params: CrazyflieParams | None = None, directory: str | os.PathLike[str] | None = None
+    params: CrazyflieParams | None = None,
+    directory: str | os.PathLike[str] | None = None,
+    *,
+    visual: bool = True,
 ) -> Path:
     """Write :func:`urdf_text` to a content-addressed file and return its path.
 
@@ -500,9 +521,9 @@ def write_urdf(
     the user (mode 0700, owned by them; otherwise a fresh private one). The file name holds a
     hash of the text, so differently parameterised drones never collide, and a file
     already there is reused only when its content is exactly the text (a symlink or an
-    edited file is replaced, atomically).
+    edited file is replaced, atomically). ``visual``: as :func:`urdf_text`.
     """
-    text = urdf_text(params)
+    text = urdf_text(params, visual=visual)
     digest = hashlib.sha1(text.encode()).hexdigest()[:12]
     if directory is None:
         base = _cache_dir()

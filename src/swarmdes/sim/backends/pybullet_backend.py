@@ -15,7 +15,13 @@ off: the plant is :func:`swarmdes.sim.dynamics.quadrotor_rhs` with the
 :class:`~swarmdes.sim.crazyflie.Effects` of ``effects`` (default: drag and ground
 effect on, downwash and motor lag off), integrated by PyBullet.
 
-The state is read with two calls per drone into one (N, 13) array; Euler angles are
+Headless, the world is driven through PyBullet's C API (:mod:`.bullet_native`): one
+ctypes call per step computes the wrench (:mod:`swarmdes.sim.native_rigid`), issues the
+force and torque commands and ``stepSimulation``, and reads every drone's state (one
+request each) into preallocated arrays; it issues the commands the Python module would,
+so the states are bitwise those of the module path (tests/sim/test_pybullet_native.py).
+The GUI, or a machine without gcc (``SWARMDES_NATIVE=0``), goes through the Python
+module: two calls per drone read the state into one (N, 13) array. Euler angles are
 computed only when :attr:`SwarmState.attitudes` is read.
 
 Headless (``p.DIRECT``) by default; ``gui=True`` opens the PyBullet window and needs a
@@ -24,6 +30,7 @@ display.
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import os
 import sys
@@ -32,7 +39,7 @@ from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra, require
 from ..controllers import CONTROL_RATE, Controller, MPCConfig, PIDGains, SwarmState
-from ..controllers.attitude import AttitudeGains
+from ..controllers.attitude import AttitudeController, AttitudeGains
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, write_urdf
 from ..dynamics import (
     downwash_forces,
@@ -41,7 +48,9 @@ from ..dynamics import (
     motor_lag_factor,
     quat_to_rotation,
 )
+from ..native_rigid import library
 from .base import Backend, BackendError
+from .bullet_native import NativeWorld, native_library
 
 try:
     import numpy as np
@@ -60,13 +69,23 @@ def _has_display() -> bool:
     return True
 
 
+def _pybullet_installed() -> bool:
+    try:
+        return importlib.util.find_spec("pybullet") is not None
+    except (ImportError, ValueError):
+        return False
+
+
 class PyBulletBackend(Backend):
     """N Crazyflies in one PyBullet world; the controller outputs rotor speeds (rpm).
 
     gui: open the PyBullet GUI (needs a display); ground: add a ground plane at z = 0;
     urdf_dir: where to write the generated URDF (default: a per-user cache dir);
     effects: the aerodynamic effects modelled (:class:`Effects`, default ``Effects()``;
-    the ground effect needs ``ground``).
+    the ground effect needs ``ground``); native: drive the world through PyBullet's C
+    API (:mod:`.bullet_native`; default: when headless and the compiled kernels are
+    available), or through its Python module (``False``; ``_p`` and ``_client`` are
+    then the module and the client id, for tests that reach into the world).
     """
 
     name = "pybullet"
@@ -87,6 +106,7 @@ class PyBulletBackend(Backend):
         ground: bool = True,
         urdf_dir: str | None = None,
         effects: Effects | None = None,
+        native: bool | None = None,
     ) -> None:
         eff = effects or Effects()
         if not ground and eff.ground_effect:
@@ -102,44 +122,6 @@ class PyBulletBackend(Backend):
             attitude_gains=attitude_gains,
             dt=dt,
         )
-        p = require("pybullet", "sim")
-        self._p = p
-        self._client = -1
-        if gui and not _has_display():
-            raise BackendError(
-                "pybullet gui=True needs a display, but DISPLAY is not set; "
-                "run headless (gui=False) or set DISPLAY"
-            )
-        client = p.connect(p.GUI if gui else p.DIRECT)
-        if client < 0:
-            raise BackendError("pybullet could not connect to a physics server")
-        self._client = client
-        self.gui = gui
-        cid = {"physicsClientId": client}
-        p.resetSimulation(**cid)
-        p.setGravity(0.0, 0.0, -self.params.gravity, **cid)
-        p.setTimeStep(self.dt, **cid)
-        p.setRealTimeSimulation(0, **cid)
-        if gui:
-            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, **cid)
-        self.ground_id: int | None = None
-        if ground:
-            shape = p.createCollisionShape(p.GEOM_PLANE, **cid)
-            self.ground_id = p.createMultiBody(0.0, shape, **cid)
-        urdf = str(write_urdf(self.params, urdf_dir))
-        self.body_ids: list[int] = []
-        for i in range(n_drones):
-            body = p.loadURDF(
-                urdf,
-                [0.5 * i, 0.0, 1.0],
-                [0.0, 0.0, 0.0, 1.0],
-                flags=p.URDF_USE_INERTIA_FROM_FILE,
-                **cid,
-            )
-            # The model has no aerodynamic drag; PyBullet's default damping would add
-            # an unphysical one.
-            p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, **cid)
-            self.body_ids.append(body)
         prm = self.params
         pos = np.asarray(prm.rotor_positions)
         spin = np.asarray(prm.spin_directions, dtype=float)
@@ -150,18 +132,17 @@ class PyBulletBackend(Backend):
         self._ground_far = 0.25 * prm.prop_radius * math.sqrt(prm.ground_effect_coeff / 4e-5)
         self._lag = motor_lag_factor(self.dt, eff.motor_time_constant)
         self._rpm = np.full((n_drones, 4), prm.hover_rpm)
-        from ..controllers.fused import plant_kernel
-
-        #: The compiled rotor wrench (optional ``fast`` extra), or None: NumPy.
-        self.kernel = plant_kernel()
-        self._rotor_xy = np.ascontiguousarray(pos[:, :2])
-        self._spin_f = spin
         h_clip = 0.25 * prm.prop_radius * math.sqrt(15.0 * prm.ground_effect_coeff / 4.0)
-        self._plant_consts = np.array(
+        #: The wrench kernel's constants (native_rigid.WRENCH_CONSTS, then the rotors'
+        #: x, y and km * spin).
+        self.wrench_consts = np.array(
             [
                 prm.kf,
-                prm.km,
                 prm.max_rpm,
+                self._lag,
+                1.0 if eff.ground_effect else 0.0,
+                1.0 if eff.drag else 0.0,
+                1.0 if eff.downwash else 0.0,
                 prm.prop_radius,
                 prm.ground_effect_coeff,
                 h_clip,
@@ -169,14 +150,114 @@ class PyBulletBackend(Backend):
                 self._ground_far,
                 prm.drag_coeff_xy,
                 prm.drag_coeff_z,
-                1.0 if eff.ground_effect else 0.0,
-                1.0 if eff.drag else 0.0,
+                prm.downwash_coeff_1,
+                prm.downwash_coeff_2,
+                prm.downwash_coeff_3,
+                prm.mass,
+                *pos[:, 0],
+                *pos[:, 1],
+                *(prm.km * spin),
             ]
         )
+        from ..controllers.fused import plant_kernel
+
+        #: The compiled rotor wrench (a wrapper taking arrays), or None: NumPy.
+        self.kernel = plant_kernel()
+        att = self.controller.attitude
+        #: The attitude loop whose compiled output the plant may read in place.
+        self._att = att if isinstance(att, AttitudeController) else None
+        self._cmd = np.zeros((n_drones, 4))
+        self._cmd_addr = int(self._cmd.ctypes.data)
+        starts = np.array([[0.5 * i, 0.0, 1.0] for i in range(n_drones)])
+        self.gui = gui
+        self._client = -1
+        self._p: Any = None
+        #: The world driven through PyBullet's C API (headless), or None: the module.
+        self.native: NativeWorld | None = None
+        if not _pybullet_installed():
+            require("pybullet", "sim")  # raises the error naming the extra
+        if native and gui:
+            raise BackendError("pybullet native=True drives a headless world: not with gui=True")
+        lib = None if gui or native is False else native_library()
+        if native and lib is None:
+            raise BackendError(
+                "pybullet native=True needs the compiled kernels (gcc, SWARMDES_NATIVE "
+                "not 0) and PyBullet's C API"
+            )
+        if lib is not None:
+            self.native = NativeWorld(
+                lib,
+                n_drones,
+                gravity=prm.gravity,
+                dt=self.dt,
+                urdf=str(write_urdf(prm, urdf_dir, visual=False)),
+                starts=starts,
+                ground=ground,
+                consts=self.wrench_consts,
+                rpm_state=self._rpm,
+                disturbances=self.disturbances,
+            )
+            self.body_ids = self.native.body_ids
+            self.ground_id = self.native.ground_id
+        else:
+            self._connect_module(gui, ground, urdf_dir, starts)
+
+    def _connect_module(self, gui: bool, ground: bool, urdf_dir: str | None, starts: Any) -> None:
+        """Build the world through PyBullet's Python module (the GUI, or no compiled path)."""
+        p = require("pybullet", "sim")
+        self._p = p
+        if gui and not _has_display():
+            raise BackendError(
+                "pybullet gui=True needs a display, but DISPLAY is not set; "
+                "run headless (gui=False) or set DISPLAY"
+            )
+        client = p.connect(p.GUI if gui else p.DIRECT)
+        if client < 0:
+            raise BackendError("pybullet could not connect to a physics server")
+        self._client = client
+        cid = {"physicsClientId": client}
+        if gui:
+            p.resetSimulation(**cid)
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, **cid)
+        else:
+            # As the C-API world (bullet_native): a fresh server's world is already
+            # empty, and the renderer only serves getCameraImage (the same states).
+            plugin = p.loadPlugin("tinyRendererPlugin", **cid)
+            if plugin >= 0:
+                p.unloadPlugin(plugin, **cid)
+        p.setGravity(0.0, 0.0, -self.params.gravity, **cid)
+        p.setTimeStep(self.dt, **cid)
+        p.setRealTimeSimulation(0, **cid)
+        self.ground_id = None
+        if ground:
+            shape = p.createCollisionShape(p.GEOM_PLANE, **cid)
+            self.ground_id = p.createMultiBody(0.0, shape, **cid)
+        urdf = str(write_urdf(self.params, urdf_dir, visual=gui))
+        self.body_ids = []
+        for xyz in starts:
+            body = p.loadURDF(
+                urdf, xyz.tolist(), [0.0, 0.0, 0.0, 1.0], flags=p.URDF_USE_INERTIA_FROM_FILE, **cid
+            )
+            # The model has no aerodynamic drag; PyBullet's default damping would add
+            # an unphysical one.
+            p.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0, **cid)
+            self.body_ids.append(body)
         self._world = p.WORLD_FRAME
+        lib = library()
+        self._states_fn = None if lib is None else lib.sw_states
 
     # --- plant ------------------------------------------------------------------------------
+    def _publish(self, read: tuple[SwarmState, int, int]) -> SwarmState:
+        """The state of a native read; the attitude loop is told where its arrays are."""
+        state = read[0]
+        if self._att is not None:
+            self._att.plant_hint = read
+        return state
+
     def _read_state(self) -> SwarmState:
+        world = self.native
+        if world is not None:
+            return self._publish(world.read(self._steps * self.dt))
         get_pose, get_vel, cid = (
             self._p.getBasePositionAndOrientation,
             self._p.getBaseVelocity,
@@ -188,49 +269,63 @@ class PyBulletBackend(Backend):
             v, w = get_vel(body, cid)
             rows.append(xyz + q + v + w)
         x = np.array(rows)
+        n = self.n_drones
+        fn = self._states_fn
+        if fn is not None:
+            # The native world's arithmetic (bitwise the same states).
+            pos, vel, rot, omega_body = (
+                np.empty((n, 3)),
+                np.empty((n, 3)),
+                np.empty((n, 3, 3)),
+                np.empty((n, 3)),
+            )
+            fn(n, x.ctypes.data, *(a.ctypes.data for a in (pos, vel, rot, omega_body)))
+            return SwarmState(self._steps * self.dt, pos, vel, None, rot, omega_body)
         rot = quat_to_rotation(x[:, 3:7])
         # Body rates: w_body = R^T w_world, computed as the row vector w_world^T R.
         omega_body = (x[:, None, 10:13] @ rot)[:, 0, :]
         return SwarmState(self._steps * self.dt, x[:, 0:3], x[:, 7:10], None, rot, omega_body)
 
-    def _reset(self, positions: NDArray[np.float64], yaws: NDArray[np.float64]) -> SwarmState:
+    def _place(self, i: int, xyz: NDArray[np.float64], yaw: float) -> None:
+        world = self.native
+        if world is not None:
+            world.place(i, xyz, yaw)
+            return
         p, cid = self._p, self._client
-        for body, xyz, yaw in zip(self.body_ids, positions, yaws, strict=True):
-            q = p.getQuaternionFromEuler([0.0, 0.0, float(yaw)])
-            p.resetBasePositionAndOrientation(body, xyz.tolist(), q, physicsClientId=cid)
-            p.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
+        q = p.getQuaternionFromEuler([0.0, 0.0, yaw])
+        p.resetBasePositionAndOrientation(self.body_ids[i], xyz.tolist(), q, physicsClientId=cid)
+        p.resetBaseVelocity(self.body_ids[i], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
+
+    def _reset(self, positions: NDArray[np.float64], yaws: NDArray[np.float64]) -> SwarmState:
+        for i in range(self.n_drones):
+            self._place(i, positions[i], float(yaws[i]))
         self._rpm[:] = self.params.hover_rpm
         return self._read_state()
 
     def _relocate(self, i: int, position: NDArray[np.float64]) -> SwarmState:
-        p, cid = self._p, self._client
         state = self._state
         assert state is not None
-        q = p.getQuaternionFromEuler([0.0, 0.0, float(state.attitudes[i, 2])])
-        p.resetBasePositionAndOrientation(
-            self.body_ids[i], position.tolist(), q, physicsClientId=cid
-        )
-        p.resetBaseVelocity(self.body_ids[i], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=cid)
+        self._place(i, position, float(state.attitudes[i, 2]))
         return self._read_state()
 
     def _wrench(
         self, command: NDArray[np.float64], state: SwarmState
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """World-frame force and torque (N, 3) of the rotors (with lag, ground effect, drag)."""
+        """World-frame force and torque (N, 3) on the drones: the rotors (with lag, ground
+        effect, drag), downwash and disturbances."""
         kernel = self.kernel
         if kernel is not None:
             force = np.empty((self.n_drones, 3))
             torque = np.empty((self.n_drones, 3))
             kernel(
-                np.ascontiguousarray(command, dtype=np.float64),
+                command,
                 self._rpm,
-                self._lag,
                 state.positions,
                 state.velocities,
                 state.rotations,
-                self._rotor_xy,
-                self._spin_f,
-                self._plant_consts,
+                self.disturbances,
+                self._has_disturbance,
+                self.wrench_consts,
                 force,
                 torque,
             )
@@ -240,7 +335,7 @@ class PyBulletBackend(Backend):
     def _wrench_numpy(
         self, command: NDArray[np.float64], state: SwarmState
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """:meth:`_wrench` by NumPy calls (the path without the ``fast`` extra)."""
+        """:meth:`_wrench` by NumPy calls (the path without the compiled kernels)."""
         prm = self.params
         rpm = np.minimum(np.maximum(command, 0.0), prm.max_rpm)
         if self._lag < 1.0:
@@ -250,34 +345,52 @@ class PyBulletBackend(Backend):
         f = w2 * prm.kf
         rot = state.rotations
         # Above _ground_far the ground effect is below 4e-5 of the thrust: skipped.
-        if self._ground_effect and state.positions[:, 2].min() < self._ground_far:
-            f = f + ground_effect_thrusts(f, state.positions, rot, prm)
+        low = state.positions[:, 2] < self._ground_far
+        if self._ground_effect and low.any():
+            extra = ground_effect_thrusts(f, state.positions, rot, prm)
+            extra[~low] = 0.0
+            f = f + extra
         torque_body = f @ self._thrust_map + w2 @ self._yaw_map
         force = rot[:, :, 2] * f.sum(axis=1)[:, None]
         if self._effects.drag:
             force += drag_forces(state.velocities, rot, rpm, prm)
         torque: NDArray[np.float64] = (rot @ torque_body[:, :, None])[:, :, 0]
+        if self._effects.downwash:
+            force += downwash_forces(state.positions, prm)
+        if self._has_disturbance:
+            force += prm.mass * self.disturbances
         return force, torque
 
     def _advance(self, command: NDArray[np.float64]) -> SwarmState:
+        world = self.native
+        if world is not None:
+            last = self._att.last_out if self._att is not None else None
+            if last is not None and last[0] is command:
+                addr = last[1]  # the attitude loop's output, read in place
+            else:
+                self._cmd[...] = command
+                addr = self._cmd_addr
+            return self._publish(world.step(addr, self._has_disturbance, self._steps * self.dt))
         p, cid = self._p, self._client
         state = self._state
         assert state is not None
         force, torque = self._wrench(command, state)
-        if self._effects.downwash:
-            force += downwash_forces(state.positions, self.params)
-        if self._has_disturbance:
-            force += self.params.mass * self.disturbances
-        apply_force, apply_torque, world = p.applyExternalForce, p.applyExternalTorque, self._world
+        apply_force, apply_torque, world_frame = (
+            p.applyExternalForce,
+            p.applyExternalTorque,
+            self._world,
+        )
         for body, f_i, x_i, t_i in zip(
             self.body_ids, force.tolist(), state.positions.tolist(), torque.tolist(), strict=True
         ):
-            apply_force(body, -1, f_i, x_i, world, cid)
-            apply_torque(body, -1, t_i, world, cid)
+            apply_force(body, -1, f_i, x_i, world_frame, cid)
+            apply_torque(body, -1, t_i, world_frame, cid)
         p.stepSimulation(cid)
         return self._read_state()
 
     def close(self) -> None:
+        if self.native is not None:
+            self.native.close()
         if self._client >= 0:
             try:
                 self._p.disconnect(physicsClientId=self._client)

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra
 from ..crazyflie import CrazyflieParams, FlightLimits, ParameterError, check_positive
+from ..native_rigid import SlotPool
 
 try:
     import numpy as np
@@ -75,21 +76,48 @@ class LeadFilter:
     Output c = a + (tau / target) (u - a), with a advanced by the exact step of
     da/dt = (u - a) / target: driving a first-order lag tau with c makes it follow u
     with the lag ``target``. The vertical axis passes unchanged (the collective
-    thrust acts at once).
+    thrust acts at once). With the compiled kernels (:mod:`swarmdes.sim.native_rigid`)
+    one C call does it, with the same operations (bitwise the same result).
     """
 
     def __init__(self, tau: float, target: float, dt: float) -> None:
         self.gain = tau / target
         self.weight = float(-np.expm1(-dt / target))
         self.state = np.zeros((0, 3))
+        from ..native_rigid import library
+
+        lib = library()
+        self._native = None if lib is None else lib.sw_lead
+        # (state, its address, input buffer, its address, output pool) of the C path.
+        self._bound: tuple[NDArray[np.float64], int, NDArray[np.float64], int, SlotPool] | None
+        self._bound = None
 
     def reset(self, n_drones: int) -> None:
         self.state = np.zeros((n_drones, 3))
+
+    def _bind(
+        self, a: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], int, NDArray[np.float64], int, SlotPool] | None:
+        if not (a.dtype == np.float64 and a.ndim == 2 and a.shape[1] == 3 and a.flags.c_contiguous):
+            return None
+        buf = np.zeros(a.shape)
+        self._bound = (a, int(a.ctypes.data), buf, int(buf.ctypes.data), SlotPool(a.shape))
+        return self._bound
 
     def __call__(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
         a = self.state
         if a.shape != u.shape:
             a = self.state = np.zeros_like(u)
+        fn = self._native
+        if fn is not None:
+            bound = self._bound
+            if bound is None or bound[0] is not a:
+                bound = self._bind(a)
+            if bound is not None:
+                bound[2][...] = u
+                out, addr = bound[4].take()
+                fn(a.shape[0], self.gain, self.weight, bound[1], bound[3], addr)
+                return out
         d = u - a
         c = a + self.gain * d
         c[:, 2] = u[:, 2]
@@ -227,34 +255,67 @@ class AttitudeController:
         self.mixer = Mixer(params)
         self.max_thrust = params.max_thrust
         self._tan_tilt = math.tan(limits.max_tilt)
-        self._yaw_cache: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None
-        self._yaw_cache = None
+        self._yaw_cache: (
+            tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], int] | None
+        ) = None
+        from ..native_rigid import library
         from .fused import fused_kernel
 
-        #: The compiled inner loop (optional ``fast`` extra), or None: the NumPy path.
+        #: The compiled inner loop (a wrapper taking arrays), or None: the NumPy path.
         self.kernel = fused_kernel()
-        self._consts = np.array(
+        lib = library()
+        self._native = None if lib is None else lib.sw_attitude
+        #: The kernel's constants: native_rigid.ATTITUDE_CONSTS, then inverse_t.
+        self.consts = np.concatenate(
             [
-                params.mass,
-                params.gravity,
-                self._tan_tilt,
-                self.max_thrust,
-                self.mixer.max_rotor_thrust,
-                params.kf,
-                params.max_rpm,
+                [
+                    params.mass,
+                    params.gravity,
+                    self._tan_tilt,
+                    self.max_thrust,
+                    self.mixer.max_rotor_thrust,
+                    params.kf,
+                    params.max_rpm,
+                ],
+                self.k_r,
+                self.k_w,
+                self.inertia,
+                self.mixer.inverse_t.ravel(),
             ]
         )
+        self._consts_addr = int(self.consts.ctypes.data)
+        #: ``(state, rotations address, body rates address)`` set by a plant whose
+        #: states live in :class:`~swarmdes.sim.native_rigid.SlotPool` arrays: for that
+        #: state the compiled path reads them in place instead of copying them.
+        self.plant_hint: tuple[SwarmState, int, int] | None = None
+        #: The last compiled output and its address (a plant may read it in place).
+        self.last_out: tuple[NDArray[np.float64], int] | None = None
+        self._n = -1
+        self._bufs: tuple[NDArray[np.float64], ...] = ()
+        self._addrs: tuple[int, ...] = ()
+        self._pool: SlotPool | None = None
 
     def _heading(self, yaws: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._heading_cached(yaws)[0]
+
+    def _heading_cached(self, yaws: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
         # Yaw is usually held constant: reuse the unit heading vectors while it is.
         cache = self._yaw_cache
         if cache is not None and (cache[0] is yaws or np.array_equal(cache[1], yaws)):
-            return cache[2]
+            return cache[2], cache[3]
         heading = np.zeros((yaws.shape[0], 3))
         heading[:, 0] = np.cos(yaws)
         heading[:, 1] = np.sin(yaws)
-        self._yaw_cache = (yaws, yaws.copy(), heading)
-        return heading
+        self._yaw_cache = (yaws, yaws.copy(), heading, int(heading.ctypes.data))
+        return heading, self._yaw_cache[3]
+
+    def _bind(self, n: int) -> None:
+        """Input buffers and the output pool of the compiled path for ``n`` drones."""
+        bufs = (np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, 3)))
+        self._bufs = bufs
+        self._addrs = tuple(int(b.ctypes.data) for b in bufs)
+        self._pool = SlotPool((n, 4))
+        self._n = n
 
     def wrench(
         self,
@@ -290,23 +351,28 @@ class AttitudeController:
         yaws: NDArray[np.float64],
     ) -> NDArray[np.float64]:
         """Rotor speeds (N, 4) in rpm realising ``acceleration`` (N, 3) at heading ``yaws``."""
-        kernel = self.kernel
-        if kernel is not None:
-            out = np.empty((acceleration.shape[0], 4))
-            kernel(
-                np.ascontiguousarray(acceleration, dtype=np.float64),
-                self._heading(yaws),
-                states.rotations,
-                states.angular_velocities,
-                out,
-                self._consts,
-                self.k_r,
-                self.k_w,
-                self.inertia,
-                self.mixer.inverse_t,
-            )
-            return out
-        return self.rpm_numpy(states, acceleration, yaws)
+        fn = self._native
+        if fn is None:
+            return self.rpm_numpy(states, acceleration, yaws)
+        n = acceleration.shape[0]
+        if n != self._n:
+            self._bind(n)
+        pool = self._pool
+        assert pool is not None
+        acc_buf, rot_buf, om_buf = self._bufs
+        acc_addr, rot_addr, om_addr = self._addrs
+        _heading, head_addr = self._heading_cached(yaws)
+        hint = self.plant_hint
+        if hint is not None and hint[0] is states:
+            rot_addr, om_addr = hint[1], hint[2]
+        else:
+            rot_buf[...] = states.rotations
+            om_buf[...] = states.angular_velocities
+        acc_buf[...] = acceleration
+        out, out_addr = pool.take()
+        fn(n, self._consts_addr, head_addr, rot_addr, om_addr, acc_addr, out_addr)
+        self.last_out = (out, out_addr)
+        return out
 
     def rpm_numpy(
         self,
@@ -314,7 +380,7 @@ class AttitudeController:
         acceleration: NDArray[np.float64],
         yaws: NDArray[np.float64],
     ) -> NDArray[np.float64]:
-        """:meth:`rpm` by NumPy calls (the path without the ``fast`` extra)."""
+        """:meth:`rpm` by NumPy calls (the path without the compiled kernels)."""
         thrust, torque = self.wrench(
             states.rotations, states.angular_velocities, acceleration, yaws
         )

@@ -21,6 +21,7 @@ from typing import Any
 from ...foundation.extras import missing_extra
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits
 from ..dynamics import quadrotor_rhs, quat_to_rotation
+from ..native_rigid import library
 from .attitude import AttitudeController, AttitudeGains, LeadFilter
 
 try:
@@ -62,20 +63,58 @@ def step_response(
     seconds: float = 0.4,
     substeps: int = 1,
     lead: LeadFilter | None = None,
+    native: bool = True,
 ) -> Any:
     """Realised acceleration (K + 1,) along ``axis`` after a 1 m/s^2 step command at t = 0.
 
     One drone at rest and level; the attitude loop runs every ``dt`` (rotor speeds held),
     the rigid body is integrated with RK4 in ``substeps`` sub-steps; ``lead`` filters
     the command first, as :class:`~swarmdes.sim.controllers.base.Controller` does.
+    With ``native`` (and the compiled kernels, :mod:`swarmdes.sim.native_rigid`) one C
+    call does it, with the operations of the NumPy loop below (the same to rounding):
+    identifying the inner loop then costs a millisecond instead of 0.3 s of NumPy calls
+    at the start of every PyBullet run.
     """
     ctl = AttitudeController(params, limits, gains)
+    steps = int(round(seconds / dt))
+    lib = library() if native else None
+    if lib is not None:
+        out = np.zeros(steps + 1)
+        pos = np.asarray(params.rotor_positions)
+        rigid = np.array(
+            [
+                params.mass,
+                params.gravity,
+                params.kf,
+                params.km,
+                params.ixx,
+                params.iyy,
+                params.izz,
+                params.max_rpm,
+                *pos[:, 0],
+                *pos[:, 1],
+                *params.spin_directions,
+            ],
+            dtype=float,
+        )
+        lib.sw_step_response(
+            axis,
+            steps,
+            dt,
+            substeps,
+            ctl.consts.ctypes.data,
+            rigid.ctypes.data,
+            int(lead is not None),
+            0.0 if lead is None else lead.gain,
+            0.0 if lead is None else lead.weight,
+            out.ctypes.data,
+        )
+        return out
     x = np.zeros(13)
     x[2], x[9] = 1.0, 1.0
     cmd = np.zeros((1, 3))
     cmd[0, axis] = 1.0
     yaw = np.zeros(1)
-    steps = int(round(seconds / dt))
     out = np.zeros(steps + 1)
     h = dt / substeps
     for k in range(steps + 1):
