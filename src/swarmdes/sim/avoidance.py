@@ -212,7 +212,7 @@ class Avoidance:
         """Whether the commands ``u`` need no filtering: the test of
         :meth:`nominal_is_safe` on the accelerations the plant will realize (clipped
         to this step's :meth:`command_box` where the plant clips the speed), compiled
-        when the ``fast`` extra is installed."""
+        in C where gcc is on the PATH (:mod:`.avoidance_kernel`)."""
         kernel = self._kernel
         if kernel is not None:
             self.sync_kernel_halfspaces()

@@ -13,15 +13,11 @@ rounding (tests/sim/test_fused.py, tests/sim/test_native_rigid.py).
 The wrappers returned here take NumPy arrays and ask NumPy for their addresses at every
 call (about a microsecond each); the 240 Hz loops bind their buffers once instead
 (:class:`~swarmdes.sim.native_rigid.SlotPool`).
-
-:func:`compiled_or_none` and :func:`numba_available` are the Numba path that
-:mod:`swarmdes.sim.avoidance_kernel` still uses (``SWARMDES_NUMBA=0`` turns it off).
 """
 
 from __future__ import annotations
 
 import functools
-import os
 from collections.abc import Callable
 from typing import Any
 
@@ -32,32 +28,7 @@ try:
 except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imports
     raise missing_extra("numpy", "sim") from _exc
 
-__all__ = ["fused_kernel", "plant_kernel", "numba_available", "compiled_or_none", "address"]
-
-
-def numba_available() -> bool:
-    """True if Numba can be imported and ``SWARMDES_NUMBA`` is not ``0``."""
-    if os.environ.get("SWARMDES_NUMBA", "1") == "0":
-        return False
-    try:
-        import numba  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-def compiled_or_none(source: Callable[..., Any]) -> Callable[..., Any] | None:
-    """``source`` compiled by Numba (cached on disk), or None without Numba, with
-    ``SWARMDES_NUMBA=0`` or when compilation fails (a broken install: use NumPy)."""
-    if not numba_available():
-        return None
-    import numba
-
-    try:
-        compiled: Callable[..., Any] = numba.njit(cache=True)(source)
-    except Exception:  # pragma: no cover - a broken Numba install: use NumPy
-        return None
-    return compiled
+__all__ = ["fused_kernel", "plant_kernel", "address"]
 
 
 def address(arr: Any, name: str = "array") -> int:
