@@ -16,6 +16,7 @@ never a traceback.
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -37,7 +38,13 @@ from ._common import PATH_DESTS, Handler, Parser, one_line, path_arg
 from ._common import native_stdout_to_stderr as _native_stdout_to_stderr  # noqa: F401
 from ._lazy import OnlyCommand
 
-__all__ = ["main", "build_parser", "UsageError"]
+__all__ = ["main", "build_parser", "UsageError", "BLAS_THREAD_VARIABLES"]
+
+#: BLAS thread counts the command line sets to 1 unless the user set them: every matrix
+#: of the package is small (at most a few hundred rows), so extra BLAS threads only spin
+#: and their CPU time counts in the ``cpu_seconds`` a run reports (an OpenBLAS pool of
+#: two threads made a PyBullet mission run 12 % dearer). Set before NumPy is imported.
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 #: The command families, in the order ``swarmdes --help`` lists them.
 _FAMILIES = (
@@ -91,6 +98,8 @@ def _show_warning(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line on ``argv`` (default ``sys.argv[1:]``); the exit status."""
+    for var in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(var, "1")
     args_list = list(sys.argv[1:] if argv is None else argv)
     first = args_list[0] if args_list else ""
     parser = build_parser("" if first.startswith("-") else first)
