@@ -410,9 +410,10 @@ def test_require_names_the_extra(monkeypatch):
 
 
 def test_mpc_without_casadi_names_the_extra(monkeypatch):
+    # a CasADi plugin needs CasADi (the default, DAQP, does not: tests/sim/test_qp_daqp.py)
     monkeypatch.setitem(sys.modules, "casadi", None)
     with pytest.raises(ImportError, match=r"swarmdes\[sim\]"):
-        MPCController()
+        MPCController(MPCConfig(solver="qpoases"))
 
 
 def test_sim_modules_without_numpy_name_the_extra(monkeypatch):

@@ -1,4 +1,4 @@
-"""Linear MPC on the translational dynamics, solved as one batch of QPs with CasADi.
+"""Linear MPC on the translational dynamics: one batch of small condensed QPs per period.
 
 The paper's continuous layer is an MPC written with CasADi (Burns et al., "A Case
 Study in Recovery of Drones using Discrete-Event Systems", arXiv 2604.21740, Sec. IV-A,
@@ -18,18 +18,27 @@ Hessian H and constraint matrix A; only the gradient g and the bounds change. Th
 terminal weight is the solution of the discrete algebraic Riccati equation, so the
 finite horizon approximates the infinite-horizon LQR cost-to-go.
 
-Solving: :func:`casadi.conic` is built ONCE per swarm size (default plugin qpOASES,
-``osqp`` and any other CasADi conic plugin can be chosen). The 3N instances are batched
-into one CasADi function call; by default each instance keeps its own solver memory,
-so qpOASES hot-starts from the previous active set of *that* drone and axis, and OSQP
-is warm-started from the shifted previous plan. Before calling the solver the
-unconstrained optimum u* = -H^-1 g is checked against all constraints, instance by
-instance; where it is feasible it *is* that instance's QP optimum (the instances are
-independent convex QPs). When every instance passes, the solver call is skipped (the
-common case while hovering or holding a position); when at most half fail, only those
-are solved, padded to a power of two with trivial QPs so that few CasADi functions are
-ever built. This pays in the hybrid loop, where the swarm mostly holds while one drone
-flies (``swarmdes simulate ... --controller mpc --json`` prints ``cpu_seconds``).
+Solvers (:attr:`MPCConfig.solver`):
+
+* ``"auto"`` (default): ``"daqp"`` when the ``daqp`` package is installed (it is part
+  of the ``sim`` extra), else CasADi's ``"qpoases"``; both give the same optimum (to
+  1e-6, tests/sim/test_qp_daqp.py). :meth:`MPCController.stats` names the one used.
+* ``"daqp"``: the DAQP package called directly, NOT through CasADi
+  (:mod:`.qp_daqp`: one hot-started workspace per drone and axis, about 7 us an
+  instance). CasADi is not imported.
+* any other name goes through CasADi's :func:`casadi.conic` (:mod:`.qp_casadi`):
+  ``"qpoases"``, ``"osqp"``, ``"qrqp"``, ...; ``"casadi:NAME"`` names CasADi's plugin
+  NAME explicitly, e.g. ``"casadi:daqp"`` for CasADi's own DAQP interface. CasADi is
+  imported only then. :attr:`MPCConfig.batch` applies to these plugins only.
+
+Before calling a solver the unconstrained optimum u* = -H^-1 g is checked against all
+constraints, instance by instance; where it is feasible it *is* that instance's QP
+optimum (the instances are independent convex QPs). When every instance passes, the
+solver is skipped (the common case while hovering or holding a position); otherwise
+only the failing instances are solved (DAQP: one by one; CasADi: at most half of them
+in one call padded to a power of two, more as one call over all). This pays in the
+hybrid loop, where the swarm mostly holds while one drone flies
+(``swarmdes simulate ... --controller mpc --json`` prints ``cpu_seconds``).
 
 Between solves (default 48 Hz, any divisor of the 240 Hz control rate) the first
 planned acceleration is held.
@@ -37,19 +46,19 @@ planned acceleration is held.
 
 from __future__ import annotations
 
-import contextlib
 import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Literal
 
-from ...foundation.extras import missing_extra, require
-from ...foundation.native_output import silenced_stdout
+from ...foundation.extras import missing_extra
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError, check_positive
 from .base import Controller, Output
 from .catalogue import CONTROL_RATE
 from .inner_model import PlantResponse, hover_drag, identify_inner_loop
 from .qp import CondensedQP, build_condensed_qp
+from .qp_casadi import CasadiInstances, casadi_conic
+from .qp_daqp import DaqpInstances, daqp_available
 from .state import Setpoints, SwarmState
 
 try:
@@ -76,21 +85,6 @@ Batch = Literal["instances", "map", "block"]
 #: Prediction models of the inner loop (:attr:`MPCConfig.inner_model`).
 INNER_MODELS = ("identified", "none")
 
-_DEFAULT_OPTIONS: dict[str, dict[str, Any]] = {
-    "qpoases": {"printLevel": "none", "error_on_fail": False},
-    "qrqp": {
-        "print_iter": False,
-        "print_header": False,
-        "print_info": False,
-        "error_on_fail": False,
-    },
-    "osqp": {
-        "osqp": {"verbose": False, "eps_abs": 1e-6, "eps_rel": 1e-6, "polish": False},
-        "warm_start_primal": True,
-        "error_on_fail": False,
-    },
-}
-
 
 @dataclass(frozen=True)
 class MPCConfig:
@@ -100,14 +94,19 @@ class MPCConfig:
     q_velocity, r_acceleration: stage weights on (m)^2, (m/s)^2 and (m/s^2)^2 -- only
     their ratios matter; the defaults were tuned on a 1 m step (under 10 cm after 1.5 s
     in both backends, overshoot below 5 mm);
-    solver: a CasADi conic plugin; batch: ``instances`` (one solver memory per drone and
-    axis: per-instance hot start), ``map`` (one solver mapped over the instances) or
-    ``block`` (one block-diagonal QP); shortcut: skip the solver when the unconstrained
-    optimum is feasible; solver_options: passed to :func:`casadi.conic` (merged over
-    the defaults of the plugin); inner_model: ``identified`` (default: on a rigid-body
-    plant, ``output="rpm"``, predict the horizontal axes behind the attitude loop's lag
-    identified by :func:`.inner_model.identify_inner_loop`) or ``none`` (the plain
-    double integrator everywhere, as on the kinematic twin).
+    solver: ``auto`` (DAQP if installed, else CasADi qpOASES), ``daqp`` (the DAQP
+    package directly, not CasADi), or a CasADi conic plugin (``qpoases``, ``osqp``, ...;
+    ``casadi:NAME`` for plugin NAME, e.g. ``casadi:daqp``); see the module docstring;
+    batch (CasADi plugins only): ``instances`` (one solver memory per drone and axis:
+    per-instance hot start), ``map`` (one solver mapped over the instances) or ``block``
+    (one block-diagonal QP); shortcut: skip the solver when the unconstrained optimum is
+    feasible; solver_options: DAQP's settings (merged over
+    :data:`.qp_daqp.DEFAULT_SETTINGS`) or the options of :func:`casadi.conic` (merged
+    over the plugin's defaults, :data:`.qp_casadi.DEFAULT_OPTIONS`); inner_model:
+    ``identified`` (default: on a rigid-body plant, ``output="rpm"``, predict the
+    horizontal axes behind the attitude loop's lag identified by
+    :func:`.inner_model.identify_inner_loop`) or ``none`` (the plain double integrator
+    everywhere, as on the kinematic twin).
     """
 
     horizon: int = 20
@@ -115,7 +114,7 @@ class MPCConfig:
     q_position: float = 64.0
     q_velocity: float = 8.0
     r_acceleration: float = 1.0
-    solver: str = "qpoases"
+    solver: str = "auto"
     batch: Batch = "instances"
     shortcut: bool = True
     solver_options: dict[str, Any] = field(default_factory=dict)
@@ -175,6 +174,20 @@ class MPCSolveResult:
         }
 
 
+def resolve_solver(name: str) -> str:
+    """What :attr:`MPCConfig.solver` ``name`` means: ``daqp`` (the package directly) or
+    ``casadi:PLUGIN`` (a CasADi conic plugin). ``auto`` is ``daqp`` when the package can
+    be imported, else ``casadi:qpoases``; ``daqp`` without the package raises the
+    missing-extra error; any other name without the prefix is a CasADi plugin."""
+    if name == "auto":
+        return "daqp" if daqp_available() else "casadi:qpoases"
+    if name == "daqp":
+        if not daqp_available():
+            raise missing_extra("daqp", "sim")
+        return name
+    return name if name.startswith("casadi:") else f"casadi:{name}"
+
+
 class _Group:
     """The instances (drone, axis) that share one condensed QP, with their bounds.
 
@@ -196,8 +209,10 @@ class _Group:
         self.qp = qp
         self.cols = cols
         self.m = int(lower.shape[0])
-        self.functions: dict[int, Any] = {}
+        self.all_cols = np.arange(self.m)
+        self.daqp: DaqpInstances | None = None  # the direct DAQP solver, per reset
         self.plan = np.zeros((n, self.m))
+        self.lower, self.upper = lower, upper
         self.lbx = np.tile(lower, (n, 1))
         self.ubx = np.tile(upper, (n, 1))
         self.vmax = vmax
@@ -206,10 +221,24 @@ class _Group:
         self.dv_hi = steps * self.ubx[0]
         self.reach_lo = qp.constraint @ self.lbx  # the same through the lag
         self.reach_hi = qp.constraint @ self.ubx
-        # Box tests of the shortcut as |u - mid| <= half, bounds broadcast to (horizon, m).
-        self.mid = 0.5 * (self.lbx + self.ubx)
-        self.half = 0.5 * (self.ubx - self.lbx)
-        self.vmax_b = np.tile(vmax, (n, 1))
+        # The shortcut's test in one product: y = free @ x stacks the unconstrained plan
+        # u* = K x and the velocities v_k = (A u* + D x)_k + v_0 it leads to, and the
+        # constraints are |y - centre| <= radius (acceleration box, unrelaxed speed box).
+        speed = qp.velocity_gain.copy()
+        speed[:, 1] += 1.0  # + v_0 (x row 1)
+        self.free = np.vstack([qp.gain, speed])
+        self.centre = np.vstack([0.5 * (self.lbx + self.ubx), np.zeros((n, self.m))])
+        self.radius = np.vstack([0.5 * (self.ubx - self.lbx), np.tile(vmax, (n, 1))]) + 1e-9
+        self.neg_vmax = -vmax
+        # The QP data of each instance as one contiguous row, as DAQP reads it (bounds:
+        # the box, set here once, then the speed rows); g, lba, uba are (horizon, m)
+        # views into them, written in place at each solve.
+        self.rows_g = np.zeros((self.m, n))
+        self.rows_upper = np.hstack([self.ubx.T, np.zeros((self.m, n))])
+        self.rows_lower = np.hstack([self.lbx.T, np.zeros((self.m, n))])
+        self.g = self.rows_g.T
+        self.uba = self.rows_upper[:, n:].T
+        self.lba = self.rows_lower[:, n:].T
 
 
 class MPCController(Controller):
@@ -241,9 +270,10 @@ class MPCController(Controller):
                 f"{1.0 / self.dt:g} Hz (e.g. 48, 80, 120 or 240)"
             )
         self.steps_per_solve = int(round(ratio))
-        self._casadi = require("casadi", "sim")
-        if not self._casadi.has_conic(self.config.solver):
-            raise ParameterError(f"mpc solver={self.config.solver!r} is not a CasADi conic plugin")
+        #: The solver used: ``daqp`` (the package directly) or ``casadi:PLUGIN``.
+        self.solver = resolve_solver(self.config.solver)
+        if self.solver != "daqp":
+            casadi_conic(self.solver.removeprefix("casadi:"))  # a bad name fails here, early
         self.qp = build_condensed_qp(self.config)
         #: The inner loop's identified lags (None: predicting the plain double integrator).
         self.inner: Any = None
@@ -270,6 +300,18 @@ class MPCController(Controller):
         self._lag_weight = 0.0
         if self.qp_lagged is not None and self.qp_lagged.lagged:
             self._lag_weight = float(-np.expm1(-self.dt / self.qp_lagged.lag_time_constant))
+        # The CasADi solvers per group tag (none for DAQP); their functions depend on
+        # the batch size only, so they are built once and kept over resets.
+        self._casadi: dict[str, CasadiInstances] = {}
+        if self.solver != "daqp":
+            plugin = self.solver.removeprefix("casadi:")
+            qps = (
+                {"": self.qp} if self.qp_lagged is None else {"_lag": self.qp_lagged, "_z": self.qp}
+            )
+            for tag, qp in qps.items():
+                self._casadi[tag] = CasadiInstances(
+                    qp, tag, plugin, self.config.batch, self.config.solver_options
+                )
         self.solve_times: list[float] = []
         self.n_qp_solves = 0
         self.n_shortcuts = 0
@@ -277,95 +319,8 @@ class MPCController(Controller):
         self.max_violation = 0.0
         self.last_result: MPCSolveResult | None = None
 
-    # --- solver construction --------------------------------------------------------------
-    def _options(self) -> dict[str, Any]:
-        opts = dict(_DEFAULT_OPTIONS.get(self.config.solver, {"error_on_fail": False}))
-        opts.update(self.config.solver_options)
-        return opts
-
-    def _batch_function(self, group: _Group, m: int) -> Any:
-        """CasADi function of the stacked (g, lba, uba, lbx, ubx, x0) -> U: one (6 horizon,
-        m) input, U (horizon, m); built once per m. One input rather than six: each NumPy
-        argument costs CasADi a conversion of its own, most of a small solve's call."""
-        if m in group.functions:
-            return group.functions[m]
-        ca = self._casadi
-        n = group.qp.horizon
-        h_dm = ca.DM(group.qp.hessian)
-        a_dm = ca.sparsify(ca.DM(group.qp.constraint))
-        opts = self._options()
-        quiet = silenced_stdout if self.config.solver == "qpoases" else contextlib.nullcontext
-        stacked = ca.MX.sym("qp", 6 * n, m)
-        args = [stacked[k * n : (k + 1) * n, :] for k in range(6)]
-        g, lba, uba, lbx, ubx, x0 = args
-        tag = group.tag
-        with quiet():
-            if self.config.batch == "block":
-                hb = ca.diagcat(*([ca.sparsify(h_dm)] * m))
-                ab = ca.diagcat(*([a_dm] * m))
-                solver = ca.conic(
-                    f"mpc{tag}_block",
-                    self.config.solver,
-                    {"h": hb.sparsity(), "a": ab.sparsity()},
-                    opts,
-                )
-                res = solver(
-                    h=hb,
-                    a=ab,
-                    g=ca.vec(g),
-                    lba=ca.vec(lba),
-                    uba=ca.vec(uba),
-                    lbx=ca.vec(lbx),
-                    ubx=ca.vec(ubx),
-                    x0=ca.vec(x0),
-                )
-                out = ca.reshape(res["x"], n, m)
-            else:
-                struct = {"h": h_dm.sparsity(), "a": a_dm.sparsity()}
-                if self.config.batch == "map":
-                    solver = ca.conic(f"mpc{tag}_axis", self.config.solver, struct, opts)
-                    cols = [ca.MX.sym(s, n) for s in ("g", "lba", "uba", "lbx", "ubx", "x0")]
-                    r1 = solver(
-                        h=h_dm,
-                        a=a_dm,
-                        g=cols[0],
-                        lba=cols[1],
-                        uba=cols[2],
-                        lbx=cols[3],
-                        ubx=cols[4],
-                        x0=cols[5],
-                    )
-                    single = ca.Function(f"mpc{tag}_axis_fn", cols, [r1["x"]])
-                    out = single.map(m, "serial")(*args)
-                else:
-                    # One solver object per instance: separate memories, so each keeps
-                    # its own active set between calls (qpOASES hot start).
-                    outs = []
-                    for i in range(m):
-                        solver = ca.conic(f"mpc{tag}_{i}", self.config.solver, struct, opts)
-                        r = solver(
-                            h=h_dm,
-                            a=a_dm,
-                            g=g[:, i],
-                            lba=lba[:, i],
-                            uba=uba[:, i],
-                            lbx=lbx[:, i],
-                            ubx=ubx[:, i],
-                            x0=x0[:, i],
-                        )
-                        outs.append(r["x"])
-                    out = ca.horzcat(*outs)
-            fn = ca.Function(f"mpc{tag}_batch_{m}", [stacked], [out])
-            # Solver memories (and qpOASES' banner) are created on the first call: make
-            # it here, on a trivially feasible problem, while stdout is silenced.
-            zero = np.zeros((n, m))
-            fn(np.vstack([zero, zero - 1.0, zero + 1.0, zero - 1.0, zero + 1.0, zero]))
-        group.functions[m] = fn
-        return fn
-
     def _reset(self, n_drones: int) -> None:
         m = 3 * n_drones
-        old = {g.tag: g.functions for g in self._groups}
         lower = np.tile(self.accel_lower, n_drones)
         upper = np.tile(self.accel_upper, n_drones)
         vmax = np.tile(self.speed_limit, n_drones)
@@ -379,8 +334,17 @@ class MPCController(Controller):
                 _Group("_z", self.qp, z, lower[z], upper[z], vmax[z]),
             ]
         for group in self._groups:
-            group.functions = old.get(group.tag, {})
-            self._batch_function(group, group.m)
+            if self.solver == "daqp":
+                # Fresh workspaces: a run does not hot-start from the previous run's.
+                group.daqp = DaqpInstances(
+                    group.qp,
+                    group.rows_g,
+                    group.rows_upper,
+                    group.rows_lower,
+                    self.config.solver_options,
+                )
+            else:
+                self._casadi[group.tag].function(group.m)  # built now, not mid-run
         self._tick = 0
         self._held = np.zeros((n_drones, 3))
         self._a_hat = np.zeros((n_drones, 3))
@@ -450,116 +414,80 @@ class MPCController(Controller):
         """The plans (horizon, m) of one group's instances for the states ``x`` (rows e, v,
         v_ref[, a]); whether the solver ran; the largest constraint violation."""
         qp = group.qp
-        m = group.m
+        n, m = qp.horizon, group.m
         v = x[1]
-        violation = 0.0
-        u_free = None
-        solve_cols: NDArray[np.intp] | None = None  # None: every instance
         if self.config.shortcut:
             # The unconstrained optimum is the QP optimum of every instance (drone and
             # axis) whose whole plan satisfies the acceleration box and the (unrelaxed)
             # speed box; the instances are independent, so only the others need the
             # solver -- while the swarm holds position and one drone flies, that is two
             # or three of 3N.
-            u_free = qp.gain @ x
-            speed = np.abs(qp.velocity_gain @ x + v)
-            infeasible = ((np.abs(u_free - group.mid) - group.half).max(axis=0) > 1e-9) | (
-                (speed - group.vmax_b).max(axis=0) > 1e-9
-            )
-            solve_cols = np.flatnonzero(infeasible)
-        if solve_cols is not None and not solve_cols.size:
-            assert u_free is not None
-            group.plan = u_free
-            return u_free, False, 0.0
-        g = qp.gradient_gain @ x
+            y = group.free @ x
+            u_free = y[:n]
+            cols = np.flatnonzero((np.abs(y - group.centre) > group.radius).any(axis=0))
+            if not cols.size:
+                group.plan = u_free
+                return u_free, False, 0.0
+        else:
+            u_free, cols = None, group.all_cols
+        g, lba, uba = group.g, group.lba, group.uba
+        np.matmul(qp.gradient_gain, x, out=g)
         # Speed box, relaxed to the fastest reachable velocity so that the QP stays
         # feasible when a disturbance has pushed a drone beyond the limit.
         if not qp.plain:
             off = qp.velocity_offset @ x
-            lba = np.minimum(-group.vmax - v, group.reach_hi + off) - off
-            uba = np.maximum(group.vmax - v, group.reach_lo + off) - off
+            np.subtract(np.minimum(group.neg_vmax - v, group.reach_hi + off), off, out=lba)
+            np.subtract(np.maximum(group.vmax - v, group.reach_lo + off), off, out=uba)
         else:
-            lba = np.minimum(-group.vmax, v + group.dv_hi) - v
-            uba = np.maximum(group.vmax, v + group.dv_lo) - v
-        warm = np.vstack([group.plan[1:], group.plan[-1:]])
-        if solve_cols is None or solve_cols.size > m // 2:
-            fn = self._batch_function(group, m)
-            u = np.asarray(fn(np.vstack([g, lba, uba, group.lbx, group.ubx, warm])))
-            self.n_qp_instances += m
+            np.subtract(np.minimum(group.neg_vmax, v + group.dv_hi), v, out=lba)
+            np.subtract(np.maximum(group.vmax, v + group.dv_lo), v, out=uba)
+        if group.daqp is not None:
+            sol = group.daqp.solve(cols)
+        else:
+            casadi = self._casadi[group.tag]
+            warm = np.vstack([group.plan[1:], group.plan[-1:]])
+            if u_free is None or cols.size > m // 2:
+                sol = casadi.solve_all(g, lba, uba, group.lbx, group.ubx, warm)[:, cols]
+            else:
+                sol = casadi.solve_columns(cols, g, lba, uba, group.lbx, group.ubx, warm)
+        self.n_qp_instances += int(cols.size)
+        if not np.isfinite(sol).all():  # a failed solve: fall back to the clipped LQR
+            u_free, cols = qp.gain @ x, group.all_cols
+            sol = u_free
+        # The largest violation of the solver's plans (the instances solved) before the
+        # clip to the acceleration box: |clip(u) - u| is the box's, exactly.
+        clipped = np.minimum(np.maximum(sol, group.lower[cols]), group.upper[cols])
+        dv = qp.constraint @ sol
+        violation = max(
+            float(np.abs(clipped - sol).max()),
+            float(np.maximum(lba[:, cols] - dv, dv - uba[:, cols]).max()),
+            0.0,
+        )
+        self.max_violation = max(self.max_violation, violation)
+        sol = clipped
+        if cols.size == m:
+            u = sol
         else:
             assert u_free is not None
             u = u_free.copy()
-            u[:, solve_cols] = self._solve_columns(group, solve_cols, g, lba, uba, warm)
-            self.n_qp_instances += int(solve_cols.size)
-        if not np.all(np.isfinite(u)):  # a failed solve: fall back to the clipped LQR
-            u = qp.gain @ x
-        violation = self._violation(group, u, lba, uba)
-        self.max_violation = max(self.max_violation, violation)
-        u = np.minimum(np.maximum(u, group.lbx), group.ubx)
+            u[:, cols] = sol
         group.plan = u
         return u, True, violation
 
-    def _solve_columns(
-        self,
-        group: _Group,
-        cols: NDArray[np.intp],
-        g: NDArray[np.float64],
-        lba: NDArray[np.float64],
-        uba: NDArray[np.float64],
-        warm: NDArray[np.float64],
-    ) -> NDArray[np.float64]:
-        """Solve only the instances ``cols``, padded to a power of two with trivial QPs.
-
-        Padding keeps the number of distinct CasADi functions (each built once, about
-        a millisecond of set-up) at log2(3N) instead of 3N.
-        """
-        k = int(cols.size)
-        size = 1 << (k - 1).bit_length()
-        fn = self._batch_function(group, size)
-        n = group.qp.horizon
-        pad = size - k
-
-        def take(a: NDArray[np.float64], fill: float) -> NDArray[np.float64]:
-            part = a[:, cols]
-            return part if not pad else np.hstack([part, np.full((n, pad), fill)])
-
-        stacked = np.vstack(
-            [
-                take(g, 0.0),
-                take(lba, -1.0),
-                take(uba, 1.0),
-                take(group.lbx, -1.0),
-                take(group.ubx, 1.0),
-                take(warm, 0.0),
-            ]
-        )
-        out = np.asarray(fn(stacked))
-        return out[:, :k]
-
-    def _violation(
-        self,
-        group: _Group,
-        u: NDArray[np.float64],
-        lba: NDArray[np.float64],
-        uba: NDArray[np.float64],
-    ) -> float:
-        dv = group.qp.constraint @ u
-        worst = max(
-            float(np.max(group.lbx - u)),
-            float(np.max(u - group.ubx)),
-            float(np.max(lba - dv)),
-            float(np.max(dv - uba)),
-        )
-        return max(worst, 0.0)
-
     def stats(self) -> dict[str, Any]:
-        """Solve counts and CPU time per MPC solve (s): mean, max, and per drone."""
+        """Solve counts and CPU time per MPC solve (s): mean, max, and per drone; the
+        solver used (``daqp`` or ``casadi:PLUGIN``) and, for DAQP, its iterations and
+        failed solves since the last reset (None for CasADi)."""
         out = super().stats()
+        daqp = [g.daqp for g in self._groups if g.daqp is not None]
         times = self.solve_times
         n = len(times)
         out.update(
             {
                 "config": self.config.to_dict(),
+                "solver": self.solver,
+                "qp_iterations": sum(d.iterations for d in daqp) if daqp else None,
+                "qp_failures": sum(d.failures for d in daqp) if daqp else None,
                 "n_solves": n,
                 "n_qp_solves": self.n_qp_solves,
                 "n_shortcuts": self.n_shortcuts,

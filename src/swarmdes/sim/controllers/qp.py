@@ -21,14 +21,21 @@ Over a horizon of N steps the plan u_0..u_{N-1} minimises
 condensed: with x = (e, v, v_ref[, a]), e = p - p_ref, the gradient is g = G x, the
 unconstrained optimum u* = K x, and the velocity change after k steps is
 ``v_k - v_0 = (A u)_k + (D x)_k`` (D = 0 without the lag).
+
+The linear algebra is NumPy's (LAPACK) alone: the matrix exponential by scaling and
+squaring of its Taylor series (:func:`expm`), the Riccati equation from the stable
+eigenvectors of its symplectic matrix (:func:`solve_dare`). SciPy's ``expm`` and
+``solve_discrete_are`` give the same to round-off (tests/sim/test_qp_daqp.py) but
+importing ``scipy.linalg`` costs about 0.25 s of CPU, more than a whole kinematic run.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
-from ...foundation.extras import missing_extra, require
+from ...foundation.extras import missing_extra
 
 try:
     import numpy as np
@@ -54,7 +61,7 @@ class _Weights(Protocol):
     def r_acceleration(self) -> float: ...
 
 
-__all__ = ["CondensedQP", "build_condensed_qp", "axis_model"]
+__all__ = ["CondensedQP", "build_condensed_qp", "axis_model", "expm", "solve_dare"]
 
 
 @dataclass(frozen=True)
@@ -95,6 +102,56 @@ class CondensedQP:
         return self.lag_time_constant <= 0.0 and self.drag <= 0.0
 
 
+def expm(m: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The matrix exponential of a small square ``m``: scaled by 2^-s to a 1-norm of at
+    most 1/2, its Taylor series to 18 terms (remainder below 2^-19 / 19! ~ 1e-23 relative
+    to the norm), squared s times (Higham, "Functions of Matrices", SIAM 2008, Sec. 10.3)."""
+    norm = float(np.abs(m).sum(axis=0).max())
+    s = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
+    a = m / float(2**s)
+    term = np.eye(m.shape[0])
+    out = term.copy()
+    for k in range(1, 19):
+        term = term @ a / k
+        out = out + term
+    for _ in range(s):
+        out = out @ out
+    return out
+
+
+def solve_dare(
+    a: NDArray[np.float64], b: NDArray[np.float64], q: NDArray[np.float64], r: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """The stabilising solution X of ``X = A'XA - A'XB (R + B'XB)^-1 B'XA + Q``.
+
+    X = U2 U1^-1 for the eigenvectors (U1; U2) of the n eigenvalues inside the unit
+    circle of the symplectic matrix [[A + G A^-T Q, -G A^-T], [-A^-T Q, A^-T]],
+    G = B R^-1 B' (Pappas, Laub and Sandell, IEEE TAC 25(4), 1980), then one Newton step
+    (Hewer, IEEE TAC 16(4), 1971: the Stein equation of the closed loop, solved through
+    its Kronecker form) to take the eigenvectors' error of ~1e-13 to round-off. Needs A
+    invertible: every model here is a matrix exponential. Raises ValueError if there is
+    no stabilising solution (the eigenvalues do not split n inside, n outside, or the
+    stable eigenvectors' U1 is singular).
+    """
+    n = a.shape[0]
+    a_it = np.linalg.inv(a).T
+    g = b @ np.linalg.solve(r, b.T)
+    z = np.block([[a + g @ a_it @ q, -g @ a_it], [-a_it @ q, a_it]])
+    w, v = np.linalg.eig(z)
+    order = np.argsort(np.abs(w))
+    if not np.abs(w[order[n - 1]]) < 1.0 < np.abs(w[order[n]]):
+        raise ValueError(f"riccati equation: eigenvalues {w!r} do not split at the unit circle")
+    u1, u2 = v[:n, order[:n]], v[n:, order[:n]]
+    if not np.linalg.cond(u1) < 1e12:  # the stable subspace is not a graph: unstabilisable
+        raise ValueError("riccati equation: no stabilising solution (U1 singular)")
+    x = np.real(np.linalg.solve(u1.T, u2.T).T)  # U2 U1^-1; the pairs make it real
+    k = np.linalg.solve(r + b.T @ x @ b, b.T @ x @ a)
+    ac = a - b @ k
+    rhs = q + k.T @ r @ k
+    x = np.linalg.solve(np.eye(n * n) - np.kron(ac.T, ac.T), rhs.reshape(-1)).reshape(n, n)
+    return np.asarray(0.5 * (x + x.T), dtype=np.float64)
+
+
 def axis_model(
     h: float, lag: float, drag: float = 0.0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -102,7 +159,6 @@ def axis_model(
     (state (p, v, a)), with a linear ``drag`` in 1/s; exact for a zero-order-held input."""
     if lag <= 0.0 and drag <= 0.0:
         return np.array([[1.0, h], [0.0, 1.0]]), np.array([[0.5 * h * h], [h]])
-    scipy_linalg = require("scipy.linalg", "sim")
     nx = 3 if lag > 0.0 else 2
     m = np.zeros((nx + 1, nx + 1))
     m[0, 1] = 1.0
@@ -113,7 +169,7 @@ def axis_model(
         m[2, 3] = 1.0 / lag
     else:
         m[1, 2] = 1.0
-    e = scipy_linalg.expm(m * h)
+    e = expm(m * h)
     return e[:nx, :nx].copy(), e[:nx, nx:].copy()
 
 
@@ -122,7 +178,6 @@ def build_condensed_qp(
 ) -> CondensedQP:
     """Condense the MPC of ``config`` (behind a lag of ``lag_time_constant`` s, 0: none;
     with a linear ``drag`` in 1/s, 0: none)."""
-    scipy_linalg = require("scipy.linalg", "sim")
     n = config.horizon
     h = 1.0 / config.rate
     lag = float(lag_time_constant)
@@ -134,7 +189,7 @@ def build_condensed_qp(
     r = np.array([[config.r_acceleration]])
     # With q_velocity = 0 (q, a) is still detectable through the position, so the DARE
     # has a stabilising solution (the lag state is seen through the velocity).
-    p_term = scipy_linalg.solve_discrete_are(a, b, q, r)
+    p_term = solve_dare(a, b, q, r)
     # Stacked predictions X = Phi x0 + Gamma U, X = (x_1, ..., x_N).
     phi = np.zeros((nx * n, nx))
     gamma = np.zeros((nx * n, n))
