@@ -75,9 +75,7 @@ def test_a_whole_run_with_avoidance_is_the_same_compiled_or_stepped(
 ) -> None:
     """A run where the avoidance filter acts (three lost drones crossing) gives the same
     events, samples and least separation with and without the compiled loop."""
-    spec = replace(
-        make_spec("stress-crossing"), backend=backend, controller="pid", max_time_s=8.0
-    )
+    spec = replace(make_spec("stress-crossing"), backend=backend, controller="pid", max_time_s=8.0)
     compiled = simulate(spec)
     monkeypatch.setattr(kinematic_module, "point_mass_library", lambda: None)
     stepped = simulate(spec)

@@ -364,6 +364,33 @@ class MPCController(Controller):
         self._tick += 1
         return self._held
 
+    def native_steps(self, loop: Any, setpoints: Setpoints, steps: int) -> int:
+        # Between two solves the command is the held plan's first acceleration, and the
+        # lag estimate follows the commands sent: what the compiled point-mass loop does
+        # with COMMAND_HELD (and mpc_lag), in the same operations. A solve step, a rigid
+        # body (rotor-speed output), a subclass or a fresh swarm size stay in Python.
+        if type(self) is not MPCController or self.attitude is not None:
+            return 0
+        phase = self._tick % self.steps_per_solve
+        if self.n_drones != loop.n or phase == 0:
+            return 0
+        from ..backends.point_mass_native import COMMAND_HELD  # the loop's (a layer up)
+
+        s = loop.struct
+        s.command = COMMAND_HELD
+        s.mpc_lag, s.mpc_lag_w = int(self._lag_weight > 0.0), self._lag_weight
+        loop.held[: self.n_drones] = self._held
+        loop.a_hat[...] = self._a_hat
+        loop.last[...] = self.last_acceleration
+        loop.configured_by = self
+        return min(steps, self.steps_per_solve - phase)
+
+    def native_taken(self, loop: Any, taken: int) -> None:
+        super().native_taken(loop, taken)
+        self._tick += taken
+        if self._lag_weight:
+            self._a_hat = loop.a_hat.copy()
+
     def solve(self, t: float, states: SwarmState, setpoints: Setpoints) -> MPCSolveResult:
         """Solve the MPC for all drones now; returns the plan and records its CPU time."""
         t0 = time.process_time()
