@@ -24,7 +24,7 @@ Solvers (:attr:`MPCConfig.solver`):
   of the ``sim`` extra), else CasADi's ``"qpoases"``; both give the same optimum (to
   1e-6, tests/sim/test_qp_daqp.py). :meth:`MPCController.stats` names the one used.
 * ``"daqp"``: the DAQP package called directly, NOT through CasADi
-  (:mod:`.qp_daqp`: one hot-started workspace per drone and axis, about 7 us an
+  (:mod:`.qp_daqp`: one hot-started workspace per drone and axis, about 10 us an
   instance). CasADi is not imported.
 * any other name goes through CasADi's :func:`casadi.conic` (:mod:`.qp_casadi`):
   ``"qpoases"``, ``"osqp"``, ``"qrqp"``, ...; ``"casadi:NAME"`` names CasADi's plugin

@@ -26,7 +26,7 @@ The linear algebra is NumPy's (LAPACK) alone: the matrix exponential by scaling 
 squaring of its Taylor series (:func:`expm`), the Riccati equation from the stable
 eigenvectors of its symplectic matrix (:func:`solve_dare`). SciPy's ``expm`` and
 ``solve_discrete_are`` give the same to round-off (tests/sim/test_qp_daqp.py) but
-importing ``scipy.linalg`` costs about 0.25 s of CPU, more than a whole kinematic run.
+importing ``scipy.linalg`` costs about 0.25 s of CPU, half a kinematic mission run.
 """
 
 from __future__ import annotations
