@@ -27,6 +27,7 @@ ellipsoid was found so, docs/multi.md).
 
 from __future__ import annotations
 
+import operator
 from typing import TYPE_CHECKING, Any
 
 from ..foundation.extras import missing_extra
@@ -44,16 +45,29 @@ if TYPE_CHECKING:
 
     from .controllers.state import SwarmState
     from .lost import LostDroneAgent
-    from .swarm import SwarmRun
+    from .swarm import DroneAgent, SwarmRun
 
 __all__ = ["Avoidance"]
 
 #: How far short of a border (a zone's or a sub-zone's) the filter keeps a drone (m).
 _MARGIN = 0.02
 
+#: The boxes built so far, by ``(drone, centre, reach, open side)``, for every run of
+#: the process (a campaign builds the same ones run after run); cleared past the bound.
+_SQUARES: dict[tuple[Any, ...], list[Halfspace]] = {}
+_SQUARES_MAX = 4096
+
+#: A drone's sub-zone state (what its box in the OR depends on).
+_SUB_STATE = operator.attrgetter("subzone", "pending_move")
+
 
 class Avoidance:
     """The acceleration filter of one run (a callable the controller applies)."""
+
+    # refresh's own state, set on its first call: the drones never lost and the lost
+    # ones, and the discrete state their boxes were last built from.
+    _refresh_plan: tuple[list[DroneAgent], list[DroneAgent]] | None = None
+    _refresh_state: tuple[Any, ...] | None = None
 
     def __init__(self, run: SwarmRun, agents: list[LostDroneAgent]) -> None:
         spec = run.spec
@@ -101,7 +115,14 @@ class Avoidance:
     def _square(
         i: int, centre: tuple[float, float], reach: float, open_side: str | None
     ) -> list[Halfspace]:
-        """Drone ``i`` within ``reach`` of ``centre`` on every side but ``open_side``."""
+        """Drone ``i`` within ``reach`` of ``centre`` on every side but ``open_side``.
+
+        A pure function of its arguments, and a :class:`Halfspace` is immutable: boxes
+        are shared by every run of the process (``_SQUARES``)."""
+        key = (i, centre, reach, open_side)
+        known = _SQUARES.get(key)
+        if known is not None:
+            return known
         cx, cy = centre
         out = []
         for d in DIRECTIONS:
@@ -109,6 +130,9 @@ class Avoidance:
                 continue
             ux, uy = DIRECTION_VECTORS[d]
             out.append(Halfspace(i, (ux, uy, 0.0), ux * cx + uy * cy + reach))
+        if len(_SQUARES) >= _SQUARES_MAX:
+            _SQUARES.clear()
+        _SQUARES[key] = out
         return out
 
     def _zone_box(self, i: int, zone: int, open_side: str | None) -> list[Halfspace]:
@@ -124,24 +148,37 @@ class Avoidance:
         reach = self.run.spec.zone_size_m / 4 - _MARGIN
         return self._square(i, self.run.geo.subzone_centre(sub), reach, moving)
 
+    def _box_key(self, drone: DroneAgent) -> tuple[Any, ...] | None:
+        """What drone ``drone``'s box depends on (``None``: no box)."""
+        agent = self.agents.get(drone.i)
+        if agent is not None and agent.faulted and drone.ctrl.mode in ("PRIMARY", "STALL"):
+            gm = drone.outer[0] if drone.outer else ""
+            if gm in (agent.b_or, agent.the_or):
+                return None  # re-entering the OR: the next mode's box takes over
+            return ("zone", drone.i, agent.zone, agent.crossing())
+        return ("sub", drone.i, drone.subzone, drone.pending_move)
+
     def refresh(self) -> None:
         """Recompute every drone's half-spaces from the run's current discrete state.
 
         A box depends only on the drone, its zone or sub-zone and the side left open
         (the geometry is fixed), so boxes are cached by that key, and nothing is
-        rebuilt while no drone's key changes (most sensing instants).
+        rebuilt while no drone's key changes (most sensing instants). The drones that
+        are never lost have the key ``(sub-zone, inner move)`` read in one pass; the
+        lost drones' keys are computed in full.
         """
-        run = self.run
-        keys: list[tuple[Any, ...]] = []
-        for drone in run.drones:
-            agent = self.agents.get(drone.i)
-            if agent is not None and agent.faulted and drone.mode in ("PRIMARY", "STALL"):
-                gm = drone.outer[0] if drone.outer else ""
-                if gm in (agent.b_or, agent.the_or):
-                    continue  # re-entering the OR: the next mode's box takes over
-                keys.append(("zone", drone.i, agent.zone, agent.crossing()))
-            else:
-                keys.append(("sub", drone.i, drone.subzone, drone.pending_move))
+        plan = self._refresh_plan
+        if plan is None:
+            drones = self.run.drones
+            plain = [d for d in drones if d.i not in self.agents]
+            lost = [d for d in drones if d.i in self.agents]
+            plan = self._refresh_plan = (plain, lost)
+        plain, lost = plan
+        state = (tuple(map(_SUB_STATE, plain)), [self._box_key(d) for d in lost])
+        if state == self._refresh_state:
+            return
+        self._refresh_state = state
+        keys = [k for k in map(self._box_key, self.run.drones) if k is not None]
         key = tuple(keys)
         if key == self._refresh_key:
             return

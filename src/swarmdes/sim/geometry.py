@@ -19,6 +19,9 @@ __all__ = ["Geometry"]
 
 _QUADRANT_SUBZONE = {q: sub for sub, q in SUBZONE_QUADRANTS.items()}
 
+#: (direction, u_x, u_y) in the order :meth:`Geometry.crossed` tries them.
+_DIRECTION_ROWS = tuple((d, *DIRECTION_VECTORS[d]) for d in DIRECTIONS)
+
 
 @dataclass(frozen=True)
 class Geometry:
@@ -31,18 +34,29 @@ class Geometry:
     _centres: dict[int, tuple[float, float]] = field(
         init=False, repr=False, compare=False, default_factory=dict
     )
+    # The grid's extent, half a zone and the OR's centre, likewise (the sensing of every
+    # drone at every instant reads them; each is the expression its method computed).
+    _extent: tuple[float, float, float, int, int] = field(
+        init=False, repr=False, compare=False, default=(0.0, 0.0, 0.0, 0, 0)
+    )
+    _or_centre: tuple[float, float] = field(
+        init=False, repr=False, compare=False, default=(0.0, 0.0)
+    )
 
     def __post_init__(self) -> None:
         for zone in self.map.zones:
             self._centres[zone] = self._centre(zone)
+        m, s = self.map, self.zone_size
+        object.__setattr__(self, "_extent", (m.cols * s, m.rows * s, s / 2, m.rows, m.cols))
+        object.__setattr__(self, "_or_centre", self.centre(m.or_zone))
 
     @property
     def width(self) -> float:
-        return self.map.cols * self.zone_size
+        return self._extent[0]
 
     @property
     def height(self) -> float:
-        return self.map.rows * self.zone_size
+        return self._extent[1]
 
     def centre(self, zone: int) -> tuple[float, float]:
         """The centre of ``zone``; a number that is no zone of the map is a ModelError."""
@@ -59,17 +73,21 @@ class Geometry:
 
     def zone_at(self, x: float, y: float) -> int | None:
         """The zone holding (x, y), ``None`` outside the grid (the NFZ)."""
-        if not (0.0 <= x < self.width and 0.0 < y <= self.height):
+        width, height, _, rows, cols = self._extent
+        if not (0.0 <= x < width and 0.0 < y <= height):
             return None
         col = int(x // self.zone_size)
-        row = int((self.height - y) // self.zone_size)
-        return self.map.zone_at(row, col)
+        row = int((height - y) // self.zone_size)
+        # MapSpec.zone_at, inlined (a rounding at the far edges may still land off it)
+        if 0 <= row < rows and 0 <= col < cols:
+            return cols * row + col + 1
+        return None
 
     def border_distance(self, zone: int, d: str, x: float, y: float) -> float:
         """Signed distance from (x, y) to border ``d`` of ``zone`` (positive inside)."""
         cx, cy = self.centre(zone)
         ux, uy = DIRECTION_VECTORS[d]
-        return self.zone_size / 2 - ((x - cx) * ux + (y - cy) * uy)
+        return self._extent[2] - ((x - cx) * ux + (y - cy) * uy)
 
     def border_point(self, zone: int, d: str, inset: float) -> tuple[float, float]:
         cx, cy = self.centre(zone)
@@ -79,23 +97,30 @@ class Geometry:
 
     def crossed(self, zone: int, x: float, y: float, hysteresis: float) -> str | None:
         """The border of ``zone`` the point is past by more than ``hysteresis``, if any."""
-        for d in DIRECTIONS:
-            if self.border_distance(zone, d, x, y) < -hysteresis:
+        # border_distance for each direction in turn, its expression unchanged
+        cx, cy = self.centre(zone)
+        dx, dy = x - cx, y - cy
+        half = self._extent[2]
+        for d, ux, uy in _DIRECTION_ROWS:
+            if half - (dx * ux + dy * uy) < -hysteresis:
                 return d
         return None
 
     def depth_inside(self, zone: int, x: float, y: float) -> float:
         """Distance to the nearest border of ``zone`` (negative if outside)."""
-        return min(self.border_distance(zone, d, x, y) for d in DIRECTIONS)
+        cx, cy = self.centre(zone)
+        dx, dy = x - cx, y - cy
+        half = self._extent[2]
+        return min(half - (dx * ux + dy * uy) for _, ux, uy in _DIRECTION_ROWS)
 
     def subzone_centre(self, sub: str) -> tuple[float, float]:
-        cx, cy = self.centre(self.map.or_zone)
+        cx, cy = self._or_centre
         q = self.zone_size / 4
         ox, oy = SUBZONE_QUADRANTS[sub]
         return cx + ox * q, cy + oy * q
 
     def subzone_at(self, x: float, y: float) -> str:
-        cx, cy = self.centre(self.map.or_zone)
+        cx, cy = self._or_centre
         quadrant = (1 if x >= cx else -1, 1 if y >= cy else -1)
         return _QUADRANT_SUBZONE[quadrant]
 

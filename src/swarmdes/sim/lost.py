@@ -66,6 +66,8 @@ class LostDroneAgent:
         self.t_leave: float | None = None
         self.t_reentry: float | None = None
         self.t_rejoin: float | None = None
+        # What every tick reads: the map's unsafe zones as a set.
+        self._unsafe = frozenset(spec.map.unsafe_zones)
 
     def fault(self, t: float) -> None:
         """The fault: the drone's supervisor learns its estimate and computes its primary
@@ -130,9 +132,10 @@ class LostDroneAgent:
         self.drone.emit(t, event)
 
     def tick(self, t: float, x: float, y: float) -> None:
-        run, geo, spec = self.run, self.run.geo, self.run.spec
         if self.gone:
             return
+        run = self.run
+        geo, spec = run.geo, run.spec
         here = geo.zone_at(x, y)
         if here is None:
             run.violation(t, self.i, "nfz", f"left the grid at ({x:.2f}, {y:.2f})")
@@ -145,7 +148,7 @@ class LostDroneAgent:
             else:
                 run.done = True
             return
-        unsafe_now = here in spec.map.unsafe_zones
+        unsafe_now = here in self._unsafe
         if unsafe_now and not self.in_unsafe:
             run.violation(t, self.i, "unsafe-zone", f"entered unsafe zone {here}")
             ux, uy = geo.nfz_direction(x, y)
@@ -156,7 +159,7 @@ class LostDroneAgent:
         self.in_unsafe = unsafe_now
         if t < self.active_from:
             return  # still computing its supervisor: it hovers
-        mode = self.drone.mode
+        mode = self.drone.ctrl.mode
         if mode == "PRIMARY":
             self._primary(t, x, y)
         elif mode == "SECONDARY":

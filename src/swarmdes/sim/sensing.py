@@ -14,6 +14,7 @@ neighbour's centre), else the enabled return.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Collection
 from typing import TYPE_CHECKING
 
@@ -70,6 +71,8 @@ class PrimarySensing:
         self.b_or = border_state(map_spec.or_zone)
         self.the_or = or_state(map_spec.or_zone)
         self.reentry = reentry_name(map_spec.or_zone)
+        # The G_M states in which no zone crossing is sensed (asked at every instant).
+        self._no_crossing = frozenset((self.b_or, self.the_or, NFZ_STATE))
 
     def go(self, target: Point, phase: str) -> None:
         self.target = target
@@ -89,7 +92,7 @@ class PrimarySensing:
         the drone's supervisor enables (asked only when a phase needs it)."""
         geo, fs = self.geo, self.settings
         gm, ge, gd = outer
-        if gm not in (self.b_or, self.the_or, NFZ_STATE):
+        if gm not in self._no_crossing:
             d = geo.crossed(self.zone, x, y, fs.hysteresis_m)
             if d is not None:
                 nb = self.map.neighbour(self.zone, d)
@@ -106,7 +109,8 @@ class PrimarySensing:
                 return self.reentry
             return None
         if self.phase in ("roam", "enter", "return"):
-            if Geometry.distance((x, y), self.target) > fs.arrive_tol_m:
+            tx, ty = self.target  # Geometry.distance((x, y), target), inlined
+            if math.hypot(x - tx, y - ty) > fs.arrive_tol_m:
                 return None
             self.phase = "roam"
             d = next_scan_direction(gd) if ge == "R" else None

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import random
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -234,8 +235,13 @@ class SwarmRun:
             options["gui"] = spec.gui
         self.backend = make_backend(spec.backend, spec.drones, spec.controller, **options)
         self.offsets = slot_offsets(spec.drones, spec.swarm_spacing_m)
+        self._slot_table: dict[str, list[tuple[float, float]]] = {}
         self.events: list[EventRecord] = []
-        self.violations: list[Violation] = []
+        self._violations: list[Violation] = []
+        #: What the separation monitor has yet to measure (it measures sensing instants
+        #: in batches, :mod:`.monitor`): called before any other violation is recorded
+        #: and before :attr:`violations` is read, so that every record is in order.
+        self.pending_checks: Callable[[], None] | None = None
         self.done = False
         self.waypoint = PATROL_ORDER.index(spec.map.base_subzone)
         self.dwell_until: float | None = None
@@ -326,22 +332,39 @@ class SwarmRun:
     def log(self, t: float, drone: int, event: str, mode: str) -> None:
         self.events.append(EventRecord(round(t, 6), drone, event, mode))
 
+    @property
+    def violations(self) -> list[Violation]:
+        """Every violation recorded so far, in order (the pending separation checks
+        measured first)."""
+        if self.pending_checks is not None:
+            self.pending_checks()
+        return self._violations
+
     def violation(self, t: float, drone: int, kind: str, detail: str) -> None:
         """Record a violation, or, for a drone whose start the relaxed supervisor
         abandoned, its unsafe entry (and what the drift does to it afterwards) as the
         expected consequence, kind ``<kind>-expected``."""
+        if kind != "separation" and self.pending_checks is not None:
+            self.pending_checks()  # the earlier instants' separation records come first
         if drone in self.abandoned and kind != "separation":
             if kind == "unsafe-zone":
                 self.drifting.add(drone)
             if kind in ("unsafe-zone", "nfz") or drone in self.drifting:
                 self.expected.append(Violation(round(t, 6), drone, f"{kind}-expected", detail))
                 return
-        self.violations.append(Violation(round(t, 6), drone, kind, detail))
+        self._violations.append(Violation(round(t, 6), drone, kind, detail))
 
     def slot_position(self, i: int, sub: str) -> tuple[float, float]:
-        cx, cy = self.geo.subzone_centre(sub)
-        ox, oy = self.offsets[i]
-        return cx + ox, cy + oy
+        return self._slots(sub)[i]
+
+    def _slots(self, sub: str) -> list[tuple[float, float]]:
+        """Every drone's slot in sub-zone ``sub`` (computed once per sub-zone)."""
+        slots = self._slot_table.get(sub)
+        if slots is None:
+            cx, cy = self.geo.subzone_centre(sub)
+            slots = [(cx + ox, cy + oy) for ox, oy in self.offsets]
+            self._slot_table[sub] = slots
+        return slots
 
     def set_target(self, i: int, xy: tuple[float, float]) -> None:
         self.setpoints[i, 0], self.setpoints[i, 1] = xy
@@ -378,20 +401,28 @@ class SwarmRun:
         sub = PATROL_ORDER[self.waypoint]
         if self.moving:
             # Each member's crossing into the next sub-zone is its observed inner move.
+            rows = pos.tolist()  # one conversion, then plain floats
+            subzone_at = self.geo.subzone_at
+            pending = False
             for i in self.members:
                 drone = self.drones[i]
                 if drone.pending_move is None:
                     continue
-                now = self.geo.subzone_at(pos[i, 0], pos[i, 1])
+                x, y = rows[i][0], rows[i][1]
+                now = subzone_at(x, y)
                 if now == sub:
                     drone.emit(t, self.inner_names.move[drone.pending_move])
                     drone.pending_move = None
                     drone.subzone = now
-            if all(self.drones[i].pending_move is None for i in self.members):
+                else:
+                    pending = True
+            if not pending:
                 self.moving = False
         elif self.dwell_until is None:
+            rows = pos.tolist()
+            slots = self._slots(sub)
             err = max(
-                Geometry.distance((pos[i, 0], pos[i, 1]), self.slot_position(i, sub))
+                math.hypot(rows[i][0] - slots[i][0], rows[i][1] - slots[i][1])
                 for i in self.members
             )
             if err <= 3 * spec.arrive_tol_m:
@@ -418,6 +449,11 @@ class SwarmRun:
             for i in self.members:
                 self.drones[i].pending_move = d
                 self.set_target(i, self.slot_position(i, nxt))
+        if self.joining:
+            self._come_down(pos)
+
+    def _come_down(self, pos: Any) -> None:
+        spec = self.spec
         for i in sorted(self.joining):
             # A rejoining drone comes down into its own (empty) slot only from above it.
             slot = self.slot_position(i, PATROL_ORDER[self.waypoint])
