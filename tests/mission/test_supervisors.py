@@ -145,3 +145,18 @@ def test_every_nominal_state_is_reachable_and_marked_at_the_base() -> None:
     sup = nominal_supervisor()
     assert accessible_states(sup) == set(sup.states)
     assert sup.marked == frozenset({(("A", "R"), "A")})
+
+
+def test_the_run_supervisors_are_the_checked_synthesis_results() -> None:
+    # nominal_supervisor and the reverse regroup skip synthesize_patrol's two checks;
+    # the automata must be those it checks.
+    def same(a: Automaton, b: Automaton) -> bool:
+        return (a.name, a.states, a.events, a.transitions, a.initial, a.marked) == (
+            b.name, b.states, b.events, b.transitions, b.initial, b.marked,
+        )  # fmt: skip
+
+    checked = synthesize_patrol()
+    assert checked.controllable and checked.nonblocking
+    assert same(nominal_supervisor(), checked.supervisor)
+    reverse = synthesize_patrol(order=REVERSE_PATROL_ORDER, name="S_regroup_reverse")
+    assert same(regroup_supervisor(strategy="reverse"), reverse.supervisor)

@@ -35,3 +35,24 @@ def test_subzones() -> None:
 def test_nfz_direction() -> None:
     assert GEO.nfz_direction(0.2, 7.0) == (-1.0, 0.0)
     assert GEO.nfz_direction(7.0, 14.9) == (0.0, 1.0)
+
+
+def test_the_tabled_sensing_agrees_with_the_border_distances() -> None:
+    # crossed, depth_inside and zone_at read precomputed tables; they must answer what
+    # border_distance and the map's own zone_at give, at every point, edges included.
+    import random
+
+    rng = random.Random(7)
+    s = GEO.zone_size
+    points = [(rng.uniform(-1.0, 16.0), rng.uniform(-1.0, 16.0)) for _ in range(2000)]
+    points += [(k * s, m * s) for k in range(6) for m in range(6)]  # the grid lines
+    directions = ("n", "e", "s", "w")
+    for x, y in points:
+        for zone in (1, 7, 13, 25):
+            dists = [GEO.border_distance(zone, d, x, y) for d in directions]
+            past = [d for d, b in zip(directions, dists, strict=True) if b < -0.1]
+            assert GEO.crossed(zone, x, y, 0.1) == (past[0] if past else None)
+            assert GEO.depth_inside(zone, x, y) == min(dists)
+        inside = 0.0 <= x < GEO.width and 0.0 < y <= GEO.height
+        want = GEO.map.zone_at(int((GEO.height - y) // s), int(x // s)) if inside else None
+        assert GEO.zone_at(x, y) == want

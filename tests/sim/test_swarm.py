@@ -42,3 +42,15 @@ def test_patrol_starts_with_every_drone_signalled_in_the_base() -> None:
         assert run.slot_position(0, "A") != run.slot_position(1, "A")
     finally:
         run.backend.close()
+
+
+def test_slots_are_the_subzone_centre_plus_the_offset() -> None:
+    spec = make_spec("paper-t1-s1", controller="pid", drones=4, lost_drone=1)
+    run = SwarmRun(spec)
+    try:
+        for sub in ("A", "B", "C", "D"):
+            cx, cy = run.geo.subzone_centre(sub)
+            for i, (ox, oy) in enumerate(run.offsets):
+                assert run.slot_position(i, sub) == (cx + ox, cy + oy)
+    finally:
+        run.backend.close()

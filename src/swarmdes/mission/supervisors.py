@@ -152,19 +152,30 @@ def synthesize_patrol(
     plant = inner_plant(spec)
     requirement = patrol_spec(spec, order)
     t0 = time.perf_counter()
-    sup = supcon(plant, requirement, name=name)
+    sup = _patrol_supcon(plant, requirement, name)
     seconds = time.perf_counter() - t0
-    if sup.is_empty:
-        raise ModelError(f"{name}: the patrol specification admits no supervisor")
     closed = product(plant, sup, name=f"{plant.name}||{name}")
     return NominalSynthesisResult(
         plant, requirement, sup, is_controllable(plant, sup), is_nonblocking(closed), seconds
     )
 
 
+def _patrol_supcon(plant: Automaton, requirement: Automaton, name: str) -> Automaton:
+    sup = supcon(plant, requirement, name=name)
+    if sup.is_empty:
+        raise ModelError(f"{name}: the patrol specification admits no supervisor")
+    return sup
+
+
 def nominal_supervisor(spec: MapSpec | None = None) -> Automaton:
-    """The nominal supervisor: the synthesized A -> B -> C -> D -> A patrol."""
-    return synthesize_patrol(spec).supervisor
+    """The nominal supervisor: the synthesized A -> B -> C -> D -> A patrol.
+
+    The supervisor of :func:`synthesize_patrol`, without its two checks (``supcon``'s
+    answer is controllable and nonblocking by construction; the checks are for the
+    reports, and a run starts sooner without them).
+    """
+    spec = spec or MapSpec()
+    return _patrol_supcon(inner_plant(spec), patrol_spec(spec, PATROL_ORDER), "S_nominal")
 
 
 def wait_supervisor(spec: MapSpec | None = None, name: str = "S_regroup") -> Automaton:
@@ -203,7 +214,9 @@ def regroup_supervisor(spec: MapSpec | None = None, strategy: str = "wait") -> A
     if strategy == "wait":
         return wait_supervisor(spec)
     if strategy == "reverse":
-        return synthesize_patrol(spec, REVERSE_PATROL_ORDER, name="S_regroup_reverse").supervisor
+        spec = spec or MapSpec()
+        requirement = patrol_spec(spec, REVERSE_PATROL_ORDER)
+        return _patrol_supcon(inner_plant(spec), requirement, "S_regroup_reverse")
     raise ModelError(
         f"unknown regroup strategy {strategy!r} (choose from {', '.join(REGROUP_STRATEGIES)})"
     )

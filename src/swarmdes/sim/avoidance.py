@@ -52,9 +52,9 @@ __all__ = ["Avoidance"]
 #: How far short of a border (a zone's or a sub-zone's) the filter keeps a drone (m).
 _MARGIN = 0.02
 
-#: The boxes built so far, by ``(drone, centre, reach, open side)``, for every run of
+#: The sides of the boxes built so far, by ``(drone, centre, reach)``, for every run of
 #: the process (a campaign builds the same ones run after run); cleared past the bound.
-_SQUARES: dict[tuple[Any, ...], list[Halfspace]] = {}
+_SQUARES: dict[tuple[Any, ...], dict[str, Halfspace]] = {}
 _SQUARES_MAX = 4096
 
 #: A drone's sub-zone state (what its box in the OR depends on).
@@ -117,23 +117,22 @@ class Avoidance:
     ) -> list[Halfspace]:
         """Drone ``i`` within ``reach`` of ``centre`` on every side but ``open_side``.
 
-        A pure function of its arguments, and a :class:`Halfspace` is immutable: boxes
-        are shared by every run of the process (``_SQUARES``)."""
-        key = (i, centre, reach, open_side)
-        known = _SQUARES.get(key)
-        if known is not None:
-            return known
-        cx, cy = centre
-        out = []
-        for d in DIRECTIONS:
-            if d == open_side:
-                continue
-            ux, uy = DIRECTION_VECTORS[d]
-            out.append(Halfspace(i, (ux, uy, 0.0), ux * cx + uy * cy + reach))
-        if len(_SQUARES) >= _SQUARES_MAX:
-            _SQUARES.clear()
-        _SQUARES[key] = out
-        return out
+        The four sides are a pure function of ``(i, centre, reach)``, and a
+        :class:`Halfspace` is immutable: they are built once per process
+        (``_SQUARES``) and shared by the boxes that leave different sides open and by
+        every run."""
+        key = (i, centre, reach)
+        sides = _SQUARES.get(key)
+        if sides is None:
+            cx, cy = centre
+            sides = {}
+            for d in DIRECTIONS:
+                ux, uy = DIRECTION_VECTORS[d]
+                sides[d] = Halfspace(i, (ux, uy, 0.0), ux * cx + uy * cy + reach)
+            if len(_SQUARES) >= _SQUARES_MAX:
+                _SQUARES.clear()
+            _SQUARES[key] = sides
+        return [sides[d] for d in DIRECTIONS if d != open_side]
 
     def _zone_box(self, i: int, zone: int, open_side: str | None) -> list[Halfspace]:
         # Short of the border itself, not of the sensed crossing (which lies a

@@ -11,6 +11,8 @@ automata, so the continuous layer cannot drift away from the DES model.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 from ..mission.compass import (
     DIRECTIONS,
     signal_name,
@@ -25,6 +27,10 @@ from .sensing import MOVE_NAMES, PrimarySensing
 from .swarm import DroneAgent, SwarmRun
 
 __all__ = ["LostDroneAgent"]
+
+#: (G_M, G_E, G_D) per map: immutable automata, built once per process rather than per
+#: lost drone.
+_navigation_plant = lru_cache(maxsize=8)(navigation_plant)
 
 
 class LostDroneAgent:
@@ -46,7 +52,7 @@ class LostDroneAgent:
         self.i = drone.i
         self.loss = loss
         spec = run.spec
-        self.plant = navigation_plant(spec.map)
+        self.plant = _navigation_plant(spec.map)
         #: What the flight senses in primary recovery (the rules' one home).
         self.sensing = PrimarySensing(
             run.geo, spec.map, spec, loss.start, lambda target: run.set_target(self.i, target)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from ..foundation.errors import ModelError
 from ..foundation.extras import missing_extra
 from .scenario import ScenarioSpec
 from .swarm import SwarmRun
@@ -35,20 +36,23 @@ except ImportError as _exc:  # pragma: no cover
 
 __all__ = ["SeparationMonitor", "BATCH"]
 
-#: Sensing instants measured together (64: 1.3 s at the default 48 Hz; the per-call
-#: cost of NumPy is then a fraction of a microsecond per instant).
-BATCH = 64
+#: Sensing instants measured together at most (128: 2.7 s at the default 48 Hz; the
+#: per-call cost of NumPy is then a fraction of a microsecond per instant).
+BATCH = 128
+#: The batch is cut so that one flush's arrays hold at most this many pair distances
+#: (a large swarm has many pairs per instant; its batches are shorter).
+BATCH_PAIRS = 1 << 14
 
 
 class SeparationMonitor:
     """Least distance and least ratio seen so far, and breach violations.
 
-    ``batch``: how many instants are measured together (1: each at once).
+    ``batch``: how many instants are measured together at most (1: each at once).
     """
 
     def __init__(self, run: SwarmRun, spec: ScenarioSpec, batch: int = BATCH) -> None:
         if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
-            raise ValueError(f"separation monitor: batch={batch!r} must be a positive integer")
+            raise ModelError(f"separation monitor: batch={batch!r} must be a positive integer")
         self.run = run
         self._min_distance = math.inf
         self._min_ratio = math.inf
@@ -58,6 +62,7 @@ class SeparationMonitor:
         # The pairs i < j as index arrays: one row per pair rather than the full N x N
         # matrices.
         self._i, self._j = np.triu_indices(spec.drones, 1)
+        batch = max(1, min(batch, BATCH_PAIRS // max(1, len(self._i))))
         self._positions = np.empty((batch, spec.drones, 3))
         self._times: list[float] = []
         self._batch = batch

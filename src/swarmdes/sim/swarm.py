@@ -38,6 +38,13 @@ from ..mission.stack import mission_events
 from ..mission.supervisors import PATROL_ORDER, nominal_supervisor, regroup_supervisor
 from ..recovery import AutomatonExecutor, DesynchronizationError, SwitchingSupervisor
 from ..recovery.cengine import CSolverError
+
+# Every run builds a backend: the backend layer's shared modules (and the controllers'
+# they import) come with this module, before the run's clock starts; the backend and
+# controller chosen are imported by make_backend.
+from .backends import make_backend
+from .backends.base import Backend
+from .crazyflie import FlightLimits
 from .geometry import Geometry
 from .record import EventRecord, Violation
 from .scenario import ScenarioSpec
@@ -201,10 +208,6 @@ class SwarmRun:
     """The shared state of one hybrid run and the swarm's nominal patrol."""
 
     def __init__(self, spec: ScenarioSpec) -> None:
-        from .backends import make_backend
-        from .controllers import MPCConfig
-        from .crazyflie import FlightLimits
-
         self.spec = spec
         self.geo = Geometry(spec.map, spec.zone_size_m, spec.altitude_m)
         #: The lost drones, in the order of the spec's losses.
@@ -230,10 +233,12 @@ class SwarmRun:
         limits = FlightLimits(max_speed_xy=spec.cruise_speed_mps)
         options: dict[str, Any] = {"limits": limits}
         if spec.controller == "mpc":
+            from .controllers.mpc import MPCConfig  # (CasADi itself comes with the MPC)
+
             options["mpc"] = MPCConfig(rate=spec.mpc_rate_hz)
         if spec.backend == "pybullet":
             options["gui"] = spec.gui
-        self.backend = make_backend(spec.backend, spec.drones, spec.controller, **options)
+        self.backend: Backend = make_backend(spec.backend, spec.drones, spec.controller, **options)
         self.offsets = slot_offsets(spec.drones, spec.swarm_spacing_m)
         self._slot_table: dict[str, list[tuple[float, float]]] = {}
         self.events: list[EventRecord] = []
@@ -422,8 +427,7 @@ class SwarmRun:
             rows = pos.tolist()
             slots = self._slots(sub)
             err = max(
-                math.hypot(rows[i][0] - slots[i][0], rows[i][1] - slots[i][1])
-                for i in self.members
+                math.hypot(rows[i][0] - slots[i][0], rows[i][1] - slots[i][1]) for i in self.members
             )
             if err <= 3 * spec.arrive_tol_m:
                 self.dwell_until = t + spec.patrol_dwell_s
