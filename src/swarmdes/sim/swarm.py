@@ -39,9 +39,9 @@ from ..mission.supervisors import PATROL_ORDER, nominal_supervisor, regroup_supe
 from ..recovery import AutomatonExecutor, DesynchronizationError, SwitchingSupervisor
 from ..recovery.cengine import CSolverError
 
-# Every run builds a backend: the backend layer's shared modules (and the controllers'
-# they import) come with this module, before the run's clock starts; the backend and
-# controller chosen are imported by make_backend.
+# Every run builds a backend: the backend layer's shared modules (and the controller
+# modules they import) come with this module, before a run's clock starts; the backend
+# and the controller a run chooses are imported by make_backend.
 from .backends import make_backend
 from .backends.base import Backend
 from .crazyflie import FlightLimits
@@ -233,7 +233,8 @@ class SwarmRun:
         limits = FlightLimits(max_speed_xy=spec.cruise_speed_mps)
         options: dict[str, Any] = {"limits": limits}
         if spec.controller == "mpc":
-            from .controllers.mpc import MPCConfig  # (CasADi itself comes with the MPC)
+            # only an MPC run needs the MPC's module (a PID run never imports it here)
+            from .controllers.mpc import MPCConfig
 
             options["mpc"] = MPCConfig(rate=spec.mpc_rate_hz)
         if spec.backend == "pybullet":
