@@ -124,7 +124,7 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
     max_steps = int(round(spec.max_time_s / dt))
     settle_steps = int(round(2.0 / dt))
     times: list[float] = []
-    positions: list[list[list[float]]] = []
+    samples: list[Any] = []  # the sampled (N, 3) arrays, rounded once at the end
     monitor = SeparationMonitor(run, spec)
     done_step: dict[int, int] = {}
     last_progress = 0.0
@@ -134,7 +134,7 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
             pos = state.positions
             if k % sample_every == 0:
                 times.append(round(k * dt, 6))
-                positions.append(np.round(pos, 3).tolist())
+                samples.append(pos.copy())
             if k % sense_every == 0:
                 t = k * dt
                 for agent in agents:
@@ -183,6 +183,8 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
     finally:
         backend.close()
     final = state.positions
+    # rounding the stacked samples is element for element the rounding of each
+    positions: list[list[list[float]]] = np.round(np.stack(samples), 3).tolist() if samples else []
     outcomes = [
         _outcome(run, agent, (float(final[agent.i, 0]), float(final[agent.i, 1])))
         for agent in agents

@@ -26,9 +26,7 @@ from ...foundation.extras import missing_extra, require
 from ..controllers import (
     CONTROL_RATE,
     Controller,
-    MPCConfig,
     Output,
-    PIDGains,
     Setpoints,
     SwarmState,
     make_controller,
@@ -44,6 +42,9 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
+
+    # annotations only: a PID run never loads the MPC's modules
+    from ..controllers import MPCConfig, PIDGains
 
 __all__ = ["BackendError", "Backend", "Trajectory", "SetpointSource"]
 

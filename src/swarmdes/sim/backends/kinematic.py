@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra
 from .._ufuncs import clip
-from ..controllers import CONTROL_RATE, Controller, MPCConfig, PIDGains, SwarmState
+from ..controllers import CONTROL_RATE, Controller, SwarmState
 from ..controllers.attitude import AttitudeGains
 from ..controllers.inner_model import rigid_body_response
 from ..controllers.state import Setpoints, as_setpoints
@@ -29,6 +29,8 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
 
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
+
+    from ..controllers import MPCConfig, PIDGains
 
 __all__ = ["KinematicBackend", "TwinBackend"]
 
@@ -84,6 +86,7 @@ class KinematicBackend(Backend):
         self._rotations = _frozen(np.broadcast_to(np.eye(3), (n, 3, 3)).copy())
         # the compiled steps (False: not looked up yet; None: none, step in NumPy)
         self._native: PointMassLoop | bool | None = False
+        self._loop_state: SwarmState | None = None  # the state the loop's p, v hold
 
     def advance(self, setpoints: Setpoints | ArrayLike, steps: int) -> SwarmState:
         """:meth:`Backend.advance`, in one compiled call per stretch of steps where the
@@ -91,8 +94,8 @@ class KinematicBackend(Backend):
         step the filter changes runs through :meth:`step`. The same states, bit for
         bit, as stepping."""
         loop = self._loop()
-        state = self.state()
-        if loop is None:
+        state = self._state
+        if loop is None or state is None:
             return super().advance(setpoints, steps)
         ctrl = self.controller
         filt: Any = ctrl.acceleration_filter  # an Avoidance, when the loop can run it
@@ -108,8 +111,9 @@ class KinematicBackend(Backend):
                 done += 1
                 continue
             loop.use_check(check)
-            loop.p[...] = state.positions
-            loop.v[...] = state.velocities
+            if state is not self._loop_state:  # the loop's buffers hold an older state
+                loop.p[...] = state.positions
+                loop.v[...] = state.velocities
             self._load_plant(loop)
             taken = loop.run(want)
             if filt is not None:
@@ -126,7 +130,7 @@ class KinematicBackend(Backend):
                     self._rotations,
                     self._zeros,
                 )
-                self._state = state
+                self._state = self._loop_state = state
                 done += taken
             if taken < want:  # the filter changes this step's commands: in Python
                 state = self.step(sp)
