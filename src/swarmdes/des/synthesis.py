@@ -394,10 +394,13 @@ def _solve(
     if not plants:
         raise ModelError("synthesis without a plant")
     if method == "auto":
-        from ._kernels import numpy_available
-
         big = _estimate(plants + specs) >= AUTO_NUMPY_STATES
-        method = "numpy" if big and numpy_available() else "python"
+        if big:  # (the kernels' module is imported only for a problem that may use it)
+            from ._kernels import numpy_available
+
+            method = "numpy" if numpy_available() else "python"
+        else:
+            method = "python"
     if method == "numpy":
         import numpy  # noqa: F401  (imported before the clock starts: a one-time cost)
     t0 = time.perf_counter()

@@ -89,9 +89,22 @@ def resync_map(plant: Automaton, supervisor: Automaton) -> dict[State, State]:
     the supervisor state of the first pair (breadth-first order) that holds it: the
     nominal supervisor resumes where it would be had it watched the plant get there.
     """
+    key = (id(plant), id(supervisor))
+    hit = _RESYNC.get(key)
+    if hit is not None and hit[0] is plant and hit[1] is supervisor:
+        return dict(hit[2])
     closed = product(plant, supervisor)
     out: dict[State, State] = {}
     for pair in closed.states:
         assert isinstance(pair, tuple)
         out.setdefault(pair[0], pair[1])
-    return out
+    # Automata are immutable: a swarm's drones share one plant and one supervisor, so
+    # the map is built once per pair (the entry holds both, so their ids stay theirs).
+    if len(_RESYNC) >= _RESYNC_SIZE:
+        _RESYNC.pop(next(iter(_RESYNC)))
+    _RESYNC[key] = (plant, supervisor, out)
+    return dict(out)
+
+
+_RESYNC: dict[tuple[int, int], tuple[Automaton, Automaton, dict[State, State]]] = {}
+_RESYNC_SIZE = 16
