@@ -176,6 +176,8 @@ class SafeCheck:
         self.struct = s
         self._ref = ctypes.byref(s)
         self._hs: tuple[Any, ...] = ()
+        #: Counts the half-space changes (a loop that copied them re-copies on a change).
+        self.version = 0
         self.set_halfspaces(np.zeros(0, dtype=np.int64), np.zeros((0, 3)), np.zeros(0))
 
     def set_halfspaces(
@@ -190,6 +192,7 @@ class SafeCheck:
             np.ascontiguousarray(offset, dtype=float),
         )
         self._hs = hs
+        self.version += 1
         s = self.struct
         s.m = len(hs[2])
         # an empty array may have no storage: point at a live one-element buffer

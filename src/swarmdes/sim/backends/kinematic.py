@@ -87,6 +87,7 @@ class KinematicBackend(Backend):
         # the compiled steps (False: not looked up yet; None: none, step in NumPy)
         self._native: PointMassLoop | bool | None = False
         self._loop_state: SwarmState | None = None  # the state the loop's p, v hold
+        self._loop_check: tuple[Any, int | None] = (False, None)  # the test it runs
 
     def advance(self, setpoints: Setpoints | ArrayLike, steps: int) -> SwarmState:
         """:meth:`Backend.advance`, in one compiled call per stretch of steps where the
@@ -110,7 +111,10 @@ class KinematicBackend(Backend):
                 state = self.step(sp)
                 done += 1
                 continue
-            loop.use_check(check)
+            seen = (check, None if check is None else check.version)
+            if seen != self._loop_check:  # the filter's half-spaces changed
+                loop.use_check(check)
+                self._loop_check = seen
             if state is not self._loop_state:  # the loop's buffers hold an older state
                 loop.p[...] = state.positions
                 loop.v[...] = state.velocities
