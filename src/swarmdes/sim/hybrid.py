@@ -24,6 +24,7 @@ import time
 from typing import Any
 
 from ..foundation.extras import missing_extra
+from ..foundation.memory import collector_paused
 from ..mission.supervisors import PATROL_ORDER
 from .avoidance import Avoidance
 from .lost import LostDroneAgent
@@ -56,6 +57,14 @@ def simulate(spec: ScenarioSpec, progress: Any = None) -> RunResult:
     its slot, has stalled for ``stall_time_s`` or (abandoned by a relaxed supervisor,
     docs/relaxed.md) has left the grid, or at ``max_time_s``.
     """
+    # The run's objects are freed by reference counting; the cyclic collector would only
+    # walk them again and again (a 252 s Table I run with it paused leaves some 2,600
+    # cyclic objects, all from start-up), so it is paused for the run.
+    with collector_paused():
+        return _simulate(spec, progress)
+
+
+def _simulate(spec: ScenarioSpec, progress: Any) -> RunResult:
     cpu0 = time.process_time()
     run = SwarmRun(spec)
     losses = spec.loss_list()
