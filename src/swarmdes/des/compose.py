@@ -41,13 +41,15 @@ def product_successors(
     def successors(state: tuple[State, ...]) -> Iterator[tuple[str, tuple[State, ...]]]:
         rows = [deltas[i][s] for i, s in enumerate(state)]
         for name, idx in users:
-            nxt = list(state)
+            # the next tuple is built only once the event is known enabled (most are
+            # not: a product state enables a few of the alphabet's events)
             for i in idx:
-                t = rows[i].get(name)
-                if t is None:
+                if name not in rows[i]:
                     break
-                nxt[i] = t
             else:
+                nxt = list(state)
+                for i in idx:
+                    nxt[i] = rows[i][name]
                 yield name, tuple(nxt)
 
     return alphabet, successors
