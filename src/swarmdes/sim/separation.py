@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import math
 import operator
 import time
 from collections.abc import Iterator, Sequence
@@ -149,14 +150,22 @@ class Halfspace:
     offset: float
 
     def __post_init__(self) -> None:
-        n = np.asarray(self.normal, dtype=float)
-        if n.shape != (3,) or not np.all(np.isfinite(n)) or not np.linalg.norm(n) > 0:
+        # plain floats, not NumPy: boxes are built by the dozen at a run's start
+        try:
+            n = () if isinstance(self.normal, str) else tuple(float(x) for x in self.normal)
+        except (TypeError, ValueError):
+            n = ()
+        if len(n) != 3 or not all(map(math.isfinite, n)) or not any(n):
             raise ModelError(f"half-space of drone {self.drone}: normal {self.normal!r} invalid")
-        if not np.isfinite(self.offset):
+        try:
+            offset_ok = math.isfinite(self.offset)
+        except TypeError:
+            offset_ok = False
+        if not offset_ok:
             raise ModelError(f"half-space of drone {self.drone}: offset must be finite")
         # a tuple of floats, whatever sequence was given: a half-space never changes
         # (the filter keeps the arrays of the last half-spaces it was given)
-        object.__setattr__(self, "normal", (float(n[0]), float(n[1]), float(n[2])))
+        object.__setattr__(self, "normal", n)
 
 
 @dataclass(frozen=True)
