@@ -339,9 +339,13 @@ class SafetyFilter:
             name = "daqp" if importlib.util.find_spec("daqp") is not None else "qpoases"
         self._qp_solver = name
         if name == "daqp":
-            self._daqp = require("daqp", "sim")
+            # imported at the first QP (most runs never need one), or now to check the
+            # settings given
+            if importlib.util.find_spec("daqp") is None:
+                raise missing_extra("daqp", "sim")
             self._qp = _DaqpQP(n, i_idx, j_idx)
-            self._check_daqp_options()
+            if self.solver_options:
+                self._check_daqp_options()
             return
         # CasADi is imported when the first QP is built (most runs never need one):
         # only whether it is installed is checked here.
@@ -358,10 +362,15 @@ class SafetyFilter:
         """The solver in use: ``"daqp"`` (direct) or the name of a CasADi conic plugin."""
         return self._qp_solver
 
+    def _daqp_module(self) -> Any:
+        if self._daqp is None:
+            self._daqp = require("daqp", "sim")
+        return self._daqp
+
     def _check_daqp_options(self) -> None:
         """Refuse a setting ``daqp.solve`` does not know now, not at the first QP."""
         try:
-            self._daqp.solve(
+            self._daqp_module().solve(
                 np.eye(1), np.zeros(1), np.zeros((0, 1)), np.ones(1), -np.ones(1),
                 **self.solver_options,
             )  # fmt: skip
@@ -509,7 +518,7 @@ class SafetyFilter:
         ):
             self.n_skipped += 1
             return FilterResult(u_nom.copy(), False, True, 0.0, 0.0)
-        if self._daqp is not None:
+        if self._qp_solver == "daqp":
             x, success, elapsed = self._solve_daqp(u_nom, lo, hi, grad, lb, hs_bound)
         else:
             x, success, elapsed = self._solve_casadi(u_nom, lo, hi, grad, lb, hs_bound)
@@ -531,7 +540,7 @@ class SafetyFilter:
             u_nom, lo, hi, grad, lb, self._hs, hs_bound, self.slack_weight
         )
         start = time.perf_counter()
-        x, _fval, exitflag, _info = self._daqp.solve(
+        x, _fval, exitflag, _info = self._daqp_module().solve(
             qp.hess, qp.cost, a, upper, lower, sense, **self.solver_options
         )
         elapsed = time.perf_counter() - start
