@@ -61,6 +61,7 @@ __all__ = [
     "WORLD_NO_RENDERER",
     "SlotPool",
     "library",
+    "load_kernels",
     "bind_pybullet",
 ]
 
@@ -391,9 +392,18 @@ void sw_step_response(int axis, int steps, double dt, int substeps, const double
 def library() -> ctypes.CDLL | None:
     """The compiled kernels with their ctypes signatures, or None where the compiled
     path is off (``SWARMDES_NATIVE=0``, no gcc, a failed build: use NumPy)."""
+    return load_kernels("swarmdes-rigid")
+
+
+def load_kernels(prefix: str, extra: str = "") -> ctypes.CDLL | None:
+    """:data:`SOURCE` and :data:`WORLD_SOURCE`, then ``extra`` (more C using them),
+    compiled as the library ``prefix`` with the kernels' ctypes signatures; None where
+    the compiled path is off. (A loop a layer up that drives the world with more of its
+    own code -- :mod:`swarmdes.sim.backends.bullet_native` -- needs it in the world's
+    library: the bound PyBullet functions are that library's.)"""
     if not native_enabled():  # checked here too: load_optional keeps what it loaded
         return None
-    lib = load_optional("swarmdes-rigid", SOURCE + WORLD_SOURCE)
+    lib = load_optional(prefix, SOURCE + WORLD_SOURCE + extra)
     if lib is None:
         return None
     p, i, d = ctypes.c_void_p, ctypes.c_int, ctypes.c_double

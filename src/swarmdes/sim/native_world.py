@@ -112,7 +112,7 @@ typedef struct {
     H client;
     int n, ground_id, slots;
     int *ids;
-    double *pos, *vel, *R;  /* the last state read: the wrench's input */
+    double *pos, *vel, *R, *om;  /* the last state read: the wrench's and the steps' input */
     double *force, *torque;
     const double *consts, *dist;
     double *rpm;
@@ -123,7 +123,7 @@ void sw_world_free(world *w)
 {
     if (!w) return;
     if (w->client) CALL(1, v_h)(w->client);
-    free(w->ids); free(w->pos); free(w->vel); free(w->R);
+    free(w->ids); free(w->pos); free(w->vel); free(w->R); free(w->om);
     free(w->force); free(w->torque);
     free(w);
 }
@@ -141,9 +141,9 @@ world *sw_world_new(int n, double gravity, double dt, const char *urdf,
     w->ground_id = -1;
     w->ids = calloc(n, sizeof(int));
     w->pos = calloc(3 * n, sizeof(double)); w->vel = calloc(3 * n, sizeof(double));
-    w->R = calloc(9 * n, sizeof(double));
+    w->R = calloc(9 * n, sizeof(double)); w->om = calloc(3 * n, sizeof(double));
     w->force = calloc(3 * n, sizeof(double)); w->torque = calloc(3 * n, sizeof(double));
-    if (!w->ids || !w->pos || !w->vel || !w->R || !w->force || !w->torque) {
+    if (!w->ids || !w->pos || !w->vel || !w->R || !w->om || !w->force || !w->torque) {
         sw_world_free(w);
         return NULL;
     }
@@ -284,6 +284,7 @@ int sw_world_read(world *w, int slot)
     memcpy(w->pos, P, 3 * n * sizeof(double));
     memcpy(w->vel, V, 3 * n * sizeof(double));
     memcpy(w->R, RR, 9 * n * sizeof(double));
+    memcpy(w->om, O, 3 * n * sizeof(double));
     return 0;
 }
 

@@ -11,6 +11,18 @@ state into preallocated arrays. The commands are those the Python module issues,
 the same arguments, so the world evolves bitwise as one built through ``import
 pybullet`` would (tests/sim/test_pybullet_native.py).
 
+Several steps in one call (:meth:`NativeWorld.advance`, the hybrid loop's steps between
+two sensing instants, :meth:`PyBulletBackend.advance
+<swarmdes.sim.backends.pybullet_backend.PyBulletBackend.advance>`): per step, the
+position controller's command (the PID, or the MPC's held acceleration: the C of
+:mod:`.point_mass_native`, fed by the controllers' ``native_steps`` through a
+:class:`RigidLoop`), the avoidance filter's feasibility test
+(:data:`~swarmdes.sim.avoidance_kernel.SAFE_CHECK_C`; a step it fails is left to the
+caller, which runs it through the filter's QP), the lead filter, the attitude law and
+mixer (``sw_lead``, ``sw_attitude``), and the world's step above -- the kernels the
+one-step path calls, in its order, so the states are bitwise those of stepping
+(tests/sim/test_pybullet_advance.py).
+
 Headless only (a ``DIRECT`` server): the GUI goes through the Python module.
 """
 
@@ -22,9 +34,11 @@ import importlib.util
 from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra
+from ..avoidance_kernel import address
 from ..controllers.state import SwarmState
-from ..native_rigid import WORLD_GROUND, WORLD_NO_RENDERER, bind_pybullet, library
+from ..native_rigid import WORLD_GROUND, WORLD_NO_RENDERER, bind_pybullet, load_kernels
 from .base import BackendError
+from .point_mass_native import COMMAND_C, PointMassLoop
 
 try:
     import numpy as np
@@ -34,23 +48,125 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-__all__ = ["NativeWorld", "native_library"]
+__all__ = ["ADVANCE_C", "NativeWorld", "RigidLoop", "native_library"]
 
 #: PyBullet's ``URDF_USE_INERTIA_FROM_FILE`` (SharedMemoryPublic.h of bullet3).
 URDF_USE_INERTIA_FROM_FILE = 2
+
+
+#: Several control steps of the world in one call (after the point-mass loop's command
+#: part, :data:`~.point_mass_native.COMMAND_C`, and the kernels of native_rigid).
+ADVANCE_C = (
+    COMMAND_C
+    + r"""
+typedef struct {
+    int32_t has_dist, lead, pad0, pad1;
+    double lead_gain, lead_weight;
+    double *lead_state;       /* (n, 3) the lead filter's state, advanced in place */
+    const double *att_consts; /* AttitudeController.consts */
+    const double *heading;    /* (n, 3) the unit headings of the held yaws */
+    double *acc;              /* (n, 3) scratch: the lead filter's output */
+    double *rpm;              /* (n, 4) scratch: the rotor speeds */
+} RigidSteps;
+
+/* Up to `steps` control periods, each what Backend.step does on this world: the
+   command (pm_command, from the last state read), the avoidance test (a failure
+   returns the steps taken: that step is the caller's), the controller's state
+   (pm_commit, `last`), the lead filter, the attitude law and mixer, and sw_world_step
+   (wrench, stepSimulation, the state read into slot `slot`). -1: a read failed. */
+int sw_world_advance(world *w, PointMassLoop *c, const RigidSteps *r, int steps, int slot)
+{
+    const size_t bytes = 3 * (size_t)w->n * sizeof(double);
+    for (int s = 0; s < steps; s++) {
+        memcpy(c->p, w->pos, bytes);
+        memcpy(c->v, w->vel, bytes);
+        pm_command(c);
+        if (c->check && !safe_check(&c->safe)) return s;
+        pm_commit(c);
+        memcpy(c->last, c->u, bytes);
+        const double *acc = c->u;
+        if (r->lead) {
+            sw_lead(w->n, r->lead_gain, r->lead_weight, r->lead_state, c->u, r->acc);
+            acc = r->acc;
+        }
+        sw_attitude(w->n, r->att_consts, r->heading, w->R, w->om, acc, r->rpm);
+        if (sw_world_step(w, r->rpm, r->has_dist, slot) != 0) return -1;
+    }
+    return steps;
+}
+"""
+)
+
+
+class _RigidStruct(ctypes.Structure):
+    _fields_ = [
+        *((name, ctypes.c_int32) for name in ("has_dist", "lead", "pad0", "pad1")),
+        ("lead_gain", ctypes.c_double),
+        ("lead_weight", ctypes.c_double),
+        *(
+            (name, ctypes.c_void_p)
+            for name in ("lead_state", "att_consts", "heading", "acc", "rpm")
+        ),
+    ]
 
 
 @functools.lru_cache(maxsize=1)
 def native_library() -> Any:
     """The compiled library bound to PyBullet's C API, or None (no compiled path, PyBullet
     not installed, or its module lacks one of the functions: use the Python module)."""
-    lib = library()
+    lib = load_kernels("swarmdes-bullet", ADVANCE_C)
     if lib is None:
         return None
     spec = importlib.util.find_spec("pybullet")
     if spec is None or spec.origin is None:
         return None
-    return lib if bind_pybullet(lib, spec.origin) else None
+    if not bind_pybullet(lib, spec.origin):
+        return None
+    fn = lib.sw_world_advance
+    fn.argtypes = [ctypes.c_void_p] * 3 + [ctypes.c_int] * 2
+    fn.restype = ctypes.c_int
+    return lib
+
+
+class RigidLoop(PointMassLoop):
+    """A :class:`~.point_mass_native.PointMassLoop` (the controllers fill its command
+    part through ``native_steps``) whose steps are the world's
+    (:meth:`NativeWorld.advance`): it also runs the lead filter and the attitude law,
+    whose state and constants :meth:`bind_inner` points it at."""
+
+    runs_attitude = True
+
+    def __init__(self, lib: Any, n: int, dt: float) -> None:
+        super().__init__(lib, n, dt, steps=False)
+        self.rigid = r = _RigidStruct()
+        self._acc, self._rpm = np.zeros((n, 3)), np.zeros((n, 4))
+        r.acc, r.rpm = int(self._acc.ctypes.data), int(self._rpm.ctypes.data)
+        self.loop_addr = ctypes.addressof(self.struct)
+        self.rigid_addr = ctypes.addressof(r)
+        self._keep: tuple[Any, ...] = ()
+
+    def bind_inner(
+        self,
+        lead: Any,
+        consts: NDArray[np.float64],
+        heading: NDArray[np.float64],
+        has_disturbance: bool,
+    ) -> None:
+        """Point the steps at the lead filter ``lead`` (a LeadFilter, or None: off; its
+        state advanced in place), the attitude law's ``consts``
+        (``AttitudeController.consts``), the unit ``heading`` (n, 3) and the
+        disturbance flag, all kept alive here while pointed at."""
+        r = self.rigid
+        keep = (lead, None if lead is None else lead.state, consts, heading)
+        old = self._keep
+        if len(old) != len(keep) or any(a is not b for a, b in zip(keep, old, strict=True)):
+            r.lead = int(lead is not None)
+            if lead is not None:
+                r.lead_gain, r.lead_weight = lead.gain, lead.weight
+                r.lead_state = address(lead.state)
+            r.att_consts, r.heading = address(consts), address(heading)
+            self._keep = keep
+        r.has_dist = int(has_disturbance)
 
 
 class NativeWorld:
@@ -108,6 +224,7 @@ class NativeWorld:
         self._om_addrs: list[int] = []
         self._step = lib.sw_world_step
         self._read = lib.sw_world_read
+        self._advance = lib.sw_world_advance
 
     def _refill(self) -> None:
         """New state chunks: ``slots`` fresh (N, 3), (N, 3), (N, 3, 3), (N, 3) arrays."""
@@ -170,6 +287,23 @@ class NativeWorld:
         j = self._next_slot()
         if self._step(self._ptr, command_addr, has_disturbance, j) != 0:
             raise BackendError("pybullet: reading a drone's state failed")
+        return self._state(t, j)
+
+    def advance(self, loop: RigidLoop, steps: int) -> tuple[int, int]:
+        """Run up to ``steps`` control periods of ``loop`` (its buffers, fields and
+        :meth:`RigidLoop.bind_inner` set) from the last state read; return the steps
+        taken (fewer when the avoidance test failed on the next one) and the slot the
+        state after them is in (for :meth:`state`; none is used when none was taken)."""
+        j = self._next_slot()
+        taken = int(self._advance(self._ptr, loop.loop_addr, loop.rigid_addr, steps, j))
+        if taken < 0:
+            raise BackendError("pybullet: reading a drone's state failed")
+        if taken == 0:
+            self._slot = j  # the slot is still free
+        return taken, j
+
+    def state(self, t: float, j: int) -> tuple[SwarmState, int, int]:
+        """The state in slot ``j`` (of :meth:`advance`) at time ``t``, as :meth:`read`."""
         return self._state(t, j)
 
     def close(self) -> None:

@@ -20,7 +20,7 @@ NumPy.
 from __future__ import annotations
 
 import ctypes
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 from ...foundation.native_build import load_optional
 from ..avoidance_kernel import SAFE_CHECK_C, SafeCheckStruct, address
@@ -35,13 +35,23 @@ except ImportError as _exc:  # pragma: no cover
 if TYPE_CHECKING:
     from numpy.typing import NDArray
 
-__all__ = ["COMMAND_PID", "COMMAND_HELD", "PointMassLoop", "point_mass_library"]
+__all__ = [
+    "COMMAND_PID",
+    "COMMAND_HELD",
+    "COMMAND_C",
+    "PointMassLoop",
+    "point_mass_library",
+]
 
 #: The command of each step: the PID position controller, or a held acceleration.
 COMMAND_PID = 0
 COMMAND_HELD = 1
 
-_LOOP_C = (
+#: The loop's structure and its controller part, as C (``pm_command``: this step's
+#: commands into ``u`` from ``p``, ``v``; ``pm_commit``: the controller's own state once
+#: the step is taken), with :data:`SAFE_CHECK_C`: also compiled into the PyBullet
+#: backend's steps (:mod:`.bullet_native`), which run the same commands.
+COMMAND_C = (
     SAFE_CHECK_C
     + r"""
 typedef struct {
@@ -67,35 +77,56 @@ static double clip3(double x, double lo, double hi) {
     return y < hi ? y : hi;
 }
 
+/* This step's commands u from the state p, v: the PID or the held command. */
+static void pm_command(PointMassLoop *c) {
+    const int n3 = 3 * c->n;
+    const double *p = c->p, *v = c->v;
+    double *u = c->u;
+    for (int q = 0; q < n3; q++) {
+        int k = q % 3;
+        if (c->command == 0) {
+            double e = c->sp[q] - p[q];
+            double v_sp = e * c->kp[k];
+            if (c->sp_vel) v_sp += c->sp_vel[q];
+            double v_cmd = clip3(v_sp, c->sp_lo[k], c->sp_hi[k]);
+            double raw = (v_cmd - v[q]) * c->kv[k] + c->integral[q];
+            u[q] = clip3(raw, c->a_lo[k], c->a_hi[k]);
+        } else {
+            u[q] = c->held[q];
+        }
+    }
+}
+
+/* The step is taken: the controller's own state (the PID's integral, the MPC's lag
+   estimate from the last command sent). */
+static void pm_commit(PointMassLoop *c) {
+    const int n3 = 3 * c->n;
+    const double *p = c->p;
+    for (int q = 0; q < n3; q++) {
+        int k = q % 3;
+        if (c->command == 0 && c->integrating) {
+            double e = c->sp[q] - p[q];
+            double inc = e * c->ki_dt[k];
+            inc *= (e < 0.0 ? -e : e) < c->izone ? 1.0 : 0.0;
+            c->integral[q] = clip3(c->integral[q] + inc, -c->ilim, c->ilim);
+        }
+        if (c->mpc_lag) c->a_hat[q] += (c->last[q] - c->a_hat[q]) * c->mpc_lag_w;
+    }
+}
+"""
+)
+
+_LOOP_C = (
+    COMMAND_C
+    + r"""
 int swarmdes_point_masses(PointMassLoop *c, int steps) {
     const int n3 = 3 * c->n;
     for (int s = 0; s < steps; s++) {
         double *p = c->p, *v = c->v, *u = c->u, *a = c->a;
-        for (int q = 0; q < n3; q++) {
-            int k = q % 3;
-            if (c->command == 0) {
-                double e = c->sp[q] - p[q];
-                double v_sp = e * c->kp[k];
-                if (c->sp_vel) v_sp += c->sp_vel[q];
-                double v_cmd = clip3(v_sp, c->sp_lo[k], c->sp_hi[k]);
-                double raw = (v_cmd - v[q]) * c->kv[k] + c->integral[q];
-                u[q] = clip3(raw, c->a_lo[k], c->a_hi[k]);
-            } else {
-                u[q] = c->held[q];
-            }
-        }
+        pm_command(c);
         if (c->check && !safe_check(&c->safe)) return s;
         /* committed: the controller's own state, then the plant */
-        for (int q = 0; q < n3; q++) {
-            int k = q % 3;
-            if (c->command == 0 && c->integrating) {
-                double e = c->sp[q] - p[q];
-                double inc = e * c->ki_dt[k];
-                inc *= (e < 0.0 ? -e : e) < c->izone ? 1.0 : 0.0;
-                c->integral[q] = clip3(c->integral[q] + inc, -c->ilim, c->ilim);
-            }
-            if (c->mpc_lag) c->a_hat[q] += (c->last[q] - c->a_hat[q]) * c->mpc_lag_w;
-        }
+        pm_commit(c);
         for (int q = 0; q < n3; q++) {
             int k = q % 3;
             double cmd = c->trust ? u[q] : clip3(u[q], c->pa_lo[k], c->pa_hi[k]);
@@ -156,11 +187,20 @@ class PointMassLoop:
     calls :meth:`run`, and reads the buffers back.
     """
 
-    def __init__(self, lib: ctypes.CDLL, n: int, dt: float) -> None:
-        fn = lib.swarmdes_point_masses
-        fn.argtypes = [ctypes.POINTER(_LoopStruct), ctypes.c_int]
-        fn.restype = ctypes.c_int
-        self._fn = fn
+    #: Whether the loop also runs what :meth:`Controller.compute
+    #: <swarmdes.sim.controllers.base.Controller.compute>` does after the filter for a
+    #: rotor-speed output (lead filter, attitude law, mixer): the PyBullet backend's.
+    runs_attitude: ClassVar[bool] = False
+
+    def __init__(self, lib: ctypes.CDLL, n: int, dt: float, *, steps: bool = True) -> None:
+        """``steps``: bind the point-mass steps of ``lib`` (:meth:`run`); False for a
+        loop whose steps are another library's (it uses only the buffers and fields)."""
+        self._fn: Any = None
+        if steps:
+            fn = lib.swarmdes_point_masses
+            fn.argtypes = [ctypes.POINTER(_LoopStruct), ctypes.c_int]
+            fn.restype = ctypes.c_int
+            self._fn = fn
         self.n = n
         z = np.zeros
         self.p, self.v, self.sp, self.sp_vel = z((n, 3)), z((n, 3)), z((n, 3)), z((n, 3))

@@ -24,6 +24,13 @@ The GUI, or a machine without gcc (``SWARMDES_NATIVE=0``), goes through the Pyth
 module: two calls per drone read the state into one (N, 13) array. Euler angles are
 computed only when :attr:`SwarmState.attitudes` is read.
 
+:meth:`PyBulletBackend.advance` (the hybrid loop's steps between two sensing instants)
+runs whole stretches of steps in one call on the native world -- the controller's
+command, the avoidance test, the lead filter, the attitude law, the wrench, PyBullet's
+step and the state read (:meth:`.bullet_native.NativeWorld.advance`) -- where the
+controller allows it (the PID; the MPC between its solves), with the states of
+stepping, bit for bit (tests/sim/test_pybullet_advance.py).
+
 Headless (``p.DIRECT``) by default; ``gui=True`` opens the PyBullet window and needs a
 display.
 """
@@ -39,7 +46,8 @@ from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra, require
 from ..controllers import CONTROL_RATE, Controller, MPCConfig, PIDGains, SwarmState
-from ..controllers.attitude import AttitudeController, AttitudeGains
+from ..controllers.attitude import AttitudeController, AttitudeGains, LeadFilter
+from ..controllers.state import Setpoints, as_setpoints
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, write_urdf
 from ..dynamics import (
     downwash_forces,
@@ -50,7 +58,7 @@ from ..dynamics import (
 )
 from ..native_rigid import library
 from .base import Backend, BackendError
-from .bullet_native import NativeWorld, native_library
+from .bullet_native import NativeWorld, RigidLoop, native_library
 
 try:
     import numpy as np
@@ -58,7 +66,7 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
     raise missing_extra("numpy", "sim") from _exc
 
 if TYPE_CHECKING:
-    from numpy.typing import NDArray
+    from numpy.typing import ArrayLike, NDArray
 
 __all__ = ["PyBulletBackend"]
 
@@ -184,7 +192,10 @@ class PyBulletBackend(Backend):
                 "pybullet native=True needs the compiled kernels (gcc, SWARMDES_NATIVE "
                 "not 0) and PyBullet's C API"
             )
+        #: The compiled steps of :meth:`advance` (None: stepped one by one).
+        self.loop: RigidLoop | None = None
         if lib is not None:
+            self.loop = RigidLoop(lib, n_drones, self.dt)
             self.native = NativeWorld(
                 lib,
                 n_drones,
@@ -245,6 +256,52 @@ class PyBulletBackend(Backend):
         self._world = p.WORLD_FRAME
         lib = library()
         self._states_fn = None if lib is None else lib.sw_states
+
+    def advance(self, setpoints: Setpoints | ArrayLike, steps: int) -> SwarmState:
+        """:meth:`Backend.advance`, in one compiled call per stretch of steps where the
+        controller and the avoidance filter allow it (:class:`.bullet_native.RigidLoop`);
+        a step the filter changes, or the controller computes in Python (an MPC solve),
+        runs through :meth:`step`. The same states, bit for bit, as stepping."""
+        loop, world, state = self.loop, self.native, self._state
+        ctrl = self.controller
+        att, lead = ctrl.attitude, ctrl.lead
+        n = self.n_drones
+        if (
+            loop is None
+            or world is None
+            or state is None
+            or type(att) is not AttitudeController
+            or att._native is None  # the attitude law in NumPy: agrees only to rounding
+            or not (lead is None or (type(lead) is LeadFilter and lead.state.shape == (n, 3)))
+        ):
+            return super().advance(setpoints, steps)
+        filt: Any = ctrl.acceleration_filter  # an Avoidance, when the loop can run it
+        check = getattr(filt, "compiled_check", None) if filt is not None else None
+        if filt is not None and check is None:
+            return super().advance(setpoints, steps)  # a filter the loop cannot run
+        sp = as_setpoints(setpoints, n)
+        heading, _addr = att._heading_cached(ctrl.hold_yaws if sp.yaws is None else sp.yaws)
+        loop.bind_inner(lead, att.consts, heading, self._has_disturbance)
+        done = 0
+        while done < steps:
+            want = ctrl.native_steps(loop, sp, steps - done)
+            if want <= 0:
+                state = self.step(sp)
+                done += 1
+                continue
+            loop.use_check(check)
+            taken, slot = world.advance(loop, want)
+            if filt is not None:
+                filt.checks += taken
+            if taken:
+                ctrl.native_taken(loop, taken)
+                self._steps += taken
+                state = self._state = self._publish(world.state(self._steps * self.dt, slot))
+                done += taken
+            if taken < want:  # the filter changes this step's commands: in Python
+                state = self.step(sp)
+                done += 1
+        return state
 
     # --- plant ------------------------------------------------------------------------------
     def _publish(self, read: tuple[SwarmState, int, int]) -> SwarmState:

@@ -147,12 +147,23 @@ class Controller(ABC):
         this controller's commands for, once this has loaded its settings and state
         into ``loop``. 0 (the default) means none: the backend calls :meth:`compute`.
         A controller says so only where the loop computes exactly what
-        :meth:`acceleration` would (before the filter)."""
+        :meth:`acceleration` would (before the filter), and what follows it
+        (:meth:`native_output`)."""
         return 0
+
+    def native_output(self, loop: Any) -> bool:
+        """Whether ``loop`` computes what :meth:`compute` does with the acceleration
+        (after the filter): nothing more for an acceleration output; the lead filter and
+        the attitude law for a rotor-speed output, where the loop runs them
+        (``loop.runs_attitude``: the PyBullet backend's,
+        :class:`~swarmdes.sim.backends.bullet_native.RigidLoop`, which loads
+        :attr:`lead`'s state and :attr:`attitude`'s constants itself)."""
+        return self.attitude is None or bool(getattr(loop, "runs_attitude", False))
 
     def native_taken(self, loop: Any, taken: int) -> None:
         """Take back the state ``loop`` left after ``taken`` compiled steps (at least
-        one): ``last_acceleration`` and the controller's own memory."""
+        one): ``last_acceleration`` and the controller's own memory. (A loop that runs
+        the lead filter advances its state in place.)"""
         self.last_acceleration = loop.last.copy()
 
     def _reset(self, n_drones: int) -> None:  # noqa: B027 - optional hook

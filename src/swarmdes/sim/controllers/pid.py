@@ -131,9 +131,10 @@ class PIDController(Controller):
         return acc
 
     def native_steps(self, loop: Any, setpoints: Setpoints, steps: int) -> int:
-        # The compiled loop is this class's acceleration() on acceleration output; a
-        # subclass may compute something else, and a fresh swarm size resets first.
-        if type(self) is not PIDController or self.attitude is not None:
+        # The compiled loop is this class's acceleration() (then, for rotor speeds, the
+        # inner loop where the loop runs it); a subclass may compute something else,
+        # and a fresh swarm size resets first.
+        if type(self) is not PIDController or not self.native_output(loop):
             return 0
         if self.n_drones != loop.n:
             return 0
