@@ -157,9 +157,11 @@ class RigidLoop(PointMassLoop):
         (``AttitudeController.consts``), the unit ``heading`` (n, 3) and the
         disturbance flag, all kept alive here while pointed at."""
         r = self.rigid
-        keep = (lead, None if lead is None else lead.state, consts, heading)
+        state = None if lead is None else lead.state
         old = self._keep
-        if len(old) != len(keep) or any(a is not b for a, b in zip(keep, old, strict=True)):
+        # most calls: the same arrays as the last (one identity test each, no tuple)
+        if not old or state is not old[1] or heading is not old[3] or consts is not old[2]:
+            keep = (lead, state, consts, heading)
             r.lead = int(lead is not None)
             if lead is not None:
                 r.lead_gain, r.lead_weight = lead.gain, lead.weight
