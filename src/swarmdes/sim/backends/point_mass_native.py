@@ -220,6 +220,8 @@ class PointMassLoop:
         self._check_keep: Any = None
         #: The controller whose constants the structure holds (set by it).
         self.configured_by: Any = None
+        #: Whether the PID adds the velocity feed-forward ``sp_vel``.
+        self.feedforward = False
 
     def set_vector(self, name: str, values: NDArray[np.float64]) -> None:
         """Set a per-axis constant from 3 numbers: the PID's ``kp``, ``kv``, ``ki_dt``,
@@ -231,7 +233,9 @@ class PointMassLoop:
             field[k] = float(values[k])
 
     def use_velocity_feedforward(self, on: bool) -> None:
+        """Add ``sp_vel`` to the PID's velocity setpoint (or not)."""
         self.struct.sp_vel = address(self.sp_vel) if on else None
+        self.feedforward = on
 
     def use_check(self, check: Any) -> None:
         """Run this :class:`~swarmdes.sim.avoidance_kernel.SafeCheck`'s test (its limits

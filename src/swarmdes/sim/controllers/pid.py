@@ -100,6 +100,7 @@ class PIDController(Controller):
 
     def _reset(self, n_drones: int) -> None:
         self._integral = np.zeros((n_drones, 3))
+        self._integral_taken: Any = None  # the integral a compiled loop last left
         self._kp_n = np.tile(self._kp, (n_drones, 1))
         self._kv_n = np.tile(self._kv, (n_drones, 1))
         self._ki_dt_n = np.tile(self._ki_dt, (n_drones, 1))
@@ -153,16 +154,21 @@ class PIDController(Controller):
             ):
                 loop.set_vector(name, values)
             loop.configured_by = self
+            self._integral_taken = None  # the loop's buffers are not this one's yet
         loop.sp[...] = setpoints.positions
-        if setpoints.velocities is not None:
-            loop.sp_vel[...] = setpoints.velocities
-        loop.use_velocity_feedforward(setpoints.velocities is not None)
-        loop.integral[...] = self._integral
+        feedforward = setpoints.velocities
+        if feedforward is not None:
+            loop.sp_vel[...] = feedforward
+        if (feedforward is not None) != loop.feedforward:
+            loop.use_velocity_feedforward(feedforward is not None)
+        if self._integral is not self._integral_taken:  # a Python step replaced it
+            loop.integral[...] = self._integral
         return steps
 
     def native_taken(self, loop: Any, taken: int) -> None:
         super().native_taken(loop, taken)
-        self._integral = loop.integral.copy()
+        # (the loop's buffer still holds this value: nothing to load next time)
+        self._integral = self._integral_taken = loop.integral.copy()
 
     def stats(self) -> dict[str, Any]:
         out = super().stats()
