@@ -23,9 +23,10 @@ Solvers (:attr:`MPCConfig.solver`):
 * ``"auto"`` (default): ``"daqp"`` when the ``daqp`` package is installed (it is part
   of the ``sim`` extra), else CasADi's ``"qpoases"``; both give the same optimum (to
   1e-6, tests/sim/test_qp_daqp.py). :meth:`MPCController.stats` names the one used.
-* ``"daqp"``: the DAQP package called directly, NOT through CasADi
-  (:mod:`.qp_daqp`: one hot-started workspace per drone and axis, about 10 us an
-  instance). CasADi is not imported.
+* ``"daqp"``: the DAQP package called directly, NOT through CasADi: one hot-started
+  workspace per drone and axis, through its C functions (:mod:`.daqp_native`, about
+  4 us an instance) or its Python wrapper (:mod:`.qp_daqp`, about 10 us). CasADi is
+  not imported.
 * any other name goes through CasADi's :func:`casadi.conic` (:mod:`.qp_casadi`):
   ``"qpoases"``, ``"osqp"``, ``"qrqp"``, ...; ``"casadi:NAME"`` names CasADi's plugin
   NAME explicitly, e.g. ``"casadi:daqp"`` for CasADi's own DAQP interface. CasADi is
@@ -39,6 +40,12 @@ only the failing instances are solved (DAQP: one by one; CasADi: at most half of
 in one call padded to a power of two, more as one call over all). This pays in the
 hybrid loop, where the swarm mostly holds while one drone flies
 (``swarmdes simulate ... --controller mpc --json`` prints ``cpu_seconds``).
+
+With DAQP, a period's glue runs compiled (:mod:`.mpc_native`: the states, the test,
+the bounds, the violation check and the clip in one C call, the same operations as the
+NumPy path here), and the solves too where the installed DAQP's C layout is vouched
+for (:mod:`.daqp_native`); without gcc or with ``SWARMDES_NATIVE=0`` everything runs in
+NumPy and through DAQP's Python wrapper.
 
 Between solves (default 48 Hz, any divisor of the 240 Hz control rate) the first
 planned acceleration is held.
@@ -55,10 +62,13 @@ from ...foundation.extras import missing_extra
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError, check_positive
 from .base import Controller, Output
 from .catalogue import CONTROL_RATE
+from .daqp_native import daqp_c_api
 from .inner_model import PlantResponse, hover_drag, identify_inner_loop
+from .mpc_native import MpcKernel, mpc_library
 from .qp import CondensedQP, build_condensed_qp
 from .qp_casadi import CasadiInstances, casadi_conic
-from .qp_daqp import DaqpInstances, daqp_available
+from .qp_daqp import DEFAULT_SETTINGS, DaqpInstances, daqp_available
+from .qp_group import InstanceGroup
 from .state import Setpoints, SwarmState
 
 try:
@@ -188,59 +198,6 @@ def resolve_solver(name: str) -> str:
     return name if name.startswith("casadi:") else f"casadi:{name}"
 
 
-class _Group:
-    """The instances (drone, axis) that share one condensed QP, with their bounds.
-
-    ``cols`` are the group's columns among the 3N instances (None: all of them);
-    bounds are broadcast to (horizon, m) once, as the checks run at the solve rate.
-    """
-
-    def __init__(
-        self,
-        tag: str,
-        qp: CondensedQP,
-        cols: NDArray[np.intp] | None,
-        lower: NDArray[np.float64],
-        upper: NDArray[np.float64],
-        vmax: NDArray[np.float64],
-    ) -> None:
-        n = qp.horizon
-        self.tag = tag
-        self.qp = qp
-        self.cols = cols
-        self.m = int(lower.shape[0])
-        self.all_cols = np.arange(self.m)
-        self.daqp: DaqpInstances | None = None  # the direct DAQP solver, per reset
-        self.plan = np.zeros((n, self.m))
-        self.lower, self.upper = lower, upper
-        self.lbx = np.tile(lower, (n, 1))
-        self.ubx = np.tile(upper, (n, 1))
-        self.vmax = vmax
-        steps = np.arange(1, n + 1, dtype=float)[:, None] * qp.dt
-        self.dv_lo = steps * self.lbx[0]  # fastest possible velocity change after k steps
-        self.dv_hi = steps * self.ubx[0]
-        self.reach_lo = qp.constraint @ self.lbx  # the same through the lag
-        self.reach_hi = qp.constraint @ self.ubx
-        # The shortcut's test in one product: y = free @ x stacks the unconstrained plan
-        # u* = K x and the velocities v_k = (A u* + D x)_k + v_0 it leads to, and the
-        # constraints are |y - centre| <= radius (acceleration box, unrelaxed speed box).
-        speed = qp.velocity_gain.copy()
-        speed[:, 1] += 1.0  # + v_0 (x row 1)
-        self.free = np.vstack([qp.gain, speed])
-        self.centre = np.vstack([0.5 * (self.lbx + self.ubx), np.zeros((n, self.m))])
-        self.radius = np.vstack([0.5 * (self.ubx - self.lbx), np.tile(vmax, (n, 1))]) + 1e-9
-        self.neg_vmax = -vmax
-        # The QP data of each instance as one contiguous row, as DAQP reads it (bounds:
-        # the box, set here once, then the speed rows); g, lba, uba are (horizon, m)
-        # views into them, written in place at each solve.
-        self.rows_g = np.zeros((self.m, n))
-        self.rows_upper = np.hstack([self.ubx.T, np.zeros((self.m, n))])
-        self.rows_lower = np.hstack([self.lbx.T, np.zeros((self.m, n))])
-        self.g = self.rows_g.T
-        self.uba = self.rows_upper[:, n:].T
-        self.lba = self.rows_lower[:, n:].T
-
-
 class MPCController(Controller):
     """Linear MPC for N drones (see the module docstring); one batched QP solve per period."""
 
@@ -293,7 +250,9 @@ class MPCController(Controller):
             self.qp_lagged = build_condensed_qp(self.config, r.lag_s, r.drag_xy)
             if r.drag_z > 0.0:
                 self.qp = build_condensed_qp(self.config, 0.0, r.drag_z)
-        self._groups: list[_Group] = []
+        self._groups: list[InstanceGroup] = []
+        #: The compiled period (DAQP only; None: the NumPy path).
+        self._native: MpcKernel | None = None
         self._tick = 0
         self._held = np.zeros((0, 3))
         self._a_hat = np.zeros((0, 3))
@@ -317,7 +276,8 @@ class MPCController(Controller):
         self.n_shortcuts = 0
         self.n_qp_instances = 0  # instances (drone, axis) handed to the solver
         self.max_violation = 0.0
-        self.last_result: MPCSolveResult | None = None
+        self._last: tuple[float, Any, Any, float, bool, float] | None = None
+        self._last_result: MPCSolveResult | None = None
 
     def _reset(self, n_drones: int) -> None:
         m = 3 * n_drones
@@ -325,16 +285,23 @@ class MPCController(Controller):
         upper = np.tile(self.accel_upper, n_drones)
         vmax = np.tile(self.speed_limit, n_drones)
         if self.qp_lagged is None:
-            self._groups = [_Group("", self.qp, None, lower, upper, vmax)]
+            self._groups = [InstanceGroup("", self.qp, None, lower, upper, vmax)]
         else:
             axis = np.arange(m) % 3
             xy, z = np.flatnonzero(axis < 2), np.flatnonzero(axis == 2)
             self._groups = [
-                _Group("_lag", self.qp_lagged, xy, lower[xy], upper[xy], vmax[xy]),
-                _Group("_z", self.qp, z, lower[z], upper[z], vmax[z]),
+                InstanceGroup("_lag", self.qp_lagged, xy, lower[xy], upper[xy], vmax[xy]),
+                InstanceGroup("_z", self.qp, z, lower[z], upper[z], vmax[z]),
             ]
+        if self._native is not None:
+            self._native.close()
+            self._native = None
+        lib = mpc_library() if self.solver == "daqp" else None
+        api = daqp_c_api(lib) if lib is not None else None
         for group in self._groups:
-            if self.solver == "daqp":
+            if self.solver != "daqp":
+                self._casadi[group.tag].function(group.m)  # built now, not mid-run
+            elif api is None:
                 # Fresh workspaces: a run does not hot-start from the previous run's.
                 group.daqp = DaqpInstances(
                     group.qp,
@@ -343,8 +310,11 @@ class MPCController(Controller):
                     group.rows_lower,
                     self.config.solver_options,
                 )
-            else:
-                self._casadi[group.tag].function(group.m)  # built now, not mid-run
+        if lib is not None:
+            settings = {**DEFAULT_SETTINGS, **self.config.solver_options}
+            self._native = MpcKernel(
+                lib, self._groups, n_drones, self.config.shortcut, api, settings
+            )
         self._tick = 0
         self._held = np.zeros((n_drones, 3))
         self._a_hat = np.zeros((n_drones, 3))
@@ -360,7 +330,7 @@ class MPCController(Controller):
             # commands actually sent (after any safety filter).
             self._a_hat += (self.last_acceleration - self._a_hat) * self._lag_weight
         if self._tick % self.steps_per_solve == 0:
-            self._held = self.solve(t, states, setpoints).accelerations
+            self._held = self._period(t, states, setpoints)
         self._tick += 1
         return self._held
 
@@ -393,7 +363,66 @@ class MPCController(Controller):
 
     def solve(self, t: float, states: SwarmState, setpoints: Setpoints) -> MPCSolveResult:
         """Solve the MPC for all drones now; returns the plan and records its CPU time."""
+        self._period(t, states, setpoints)
+        result = self.last_result
+        assert result is not None
+        return result
+
+    def _period(self, t: float, states: SwarmState, setpoints: Setpoints) -> NDArray[np.float64]:
+        """One solve: the accelerations (N, 3) to hold; :attr:`last_result` describes it."""
         t0 = time.process_time()
+        k = self._native
+        if k is not None:  # the compiled period (its inputs copied into its buffers)
+            k.pos[...] = states.positions
+            k.sp[...] = setpoints.positions
+            k.vel[...] = states.velocities
+            if setpoints.velocities is not None:
+                k.vref[...] = setpoints.velocities
+                k.struct.has_vref = 1
+            else:
+                k.struct.has_vref = 0
+            if self.qp_lagged is not None:
+                k.a_hat[...] = self._a_hat
+            count, violation = k.run()
+            used_qp = count > 0
+            self.n_qp_instances += count
+            self.max_violation = max(self.max_violation, violation)
+            u = k.plan  # the kernel's buffer, copied if last_result is asked for
+            acc = k.held.copy()
+        else:
+            u, used_qp, violation = self._solve_numpy(states, setpoints)
+            acc = u[0].reshape(-1, 3).copy()  # held for several steps: not a view
+        if used_qp:
+            self.n_qp_solves += 1
+        else:
+            self.n_shortcuts += 1
+        cpu = time.process_time() - t0
+        self.solve_times.append(cpu)
+        self._last = (t, acc, u, cpu, used_qp, violation)
+        self._last_result = None
+        return acc
+
+    @property
+    def last_result(self) -> MPCSolveResult | None:
+        """The last solve (None before the first), built when first asked for: the
+        control loop itself only needs the command."""
+        if self._last_result is None and self._last is not None:
+            t, acc, u, cpu, used_qp, violation = self._last
+            self._last_result = MPCSolveResult(
+                t=t,
+                accelerations=acc,
+                plan=u.reshape(self.qp.horizon, -1, 3).copy(),
+                cpu_time=cpu,
+                method="qp" if used_qp else "unconstrained",
+                max_violation=violation,
+            )
+        return self._last_result
+
+    def _solve_numpy(
+        self, states: SwarmState, setpoints: Setpoints
+    ) -> tuple[NDArray[np.float64], bool, float]:
+        """The plans (horizon, 3N) in NumPy (any solver), whether a QP was solved, the
+        largest violation."""
         x = self._x  # rows: position error, velocity, velocity reference
         x[0] = (states.positions - setpoints.positions).reshape(-1)
         x[1] = states.velocities.reshape(-1)
@@ -417,26 +446,10 @@ class MPCController(Controller):
                 ug, q, v = self._solve_group(group, xg)
                 u[:, cols] = ug
                 used_qp, violation = used_qp or q, max(violation, v)
-        if used_qp:
-            self.n_qp_solves += 1
-        else:
-            self.n_shortcuts += 1
-        acc = u[0].reshape(-1, 3).copy()  # held for several steps: not a view of the plan
-        cpu = time.process_time() - t0
-        self.solve_times.append(cpu)
-        result = MPCSolveResult(
-            t=t,
-            accelerations=acc,
-            plan=u.reshape(self.qp.horizon, -1, 3),
-            cpu_time=cpu,
-            method="qp" if used_qp else "unconstrained",
-            max_violation=violation,
-        )
-        self.last_result = result
-        return result
+        return u, used_qp, violation
 
     def _solve_group(
-        self, group: _Group, x: NDArray[np.float64]
+        self, group: InstanceGroup, x: NDArray[np.float64]
     ) -> tuple[NDArray[np.float64], bool, float]:
         """The plans (horizon, m) of one group's instances for the states ``x`` (rows e, v,
         v_ref[, a]); whether the solver ran; the largest constraint violation."""
@@ -501,20 +514,33 @@ class MPCController(Controller):
         group.plan = u
         return u, True, violation
 
+    @property
+    def period_path(self) -> str:
+        """How a period runs: ``compiled+daqp-c`` (C kernel, DAQP's C functions),
+        ``compiled`` (C kernel, DAQP's Python wrapper) or ``numpy``."""
+        if self._native is None:
+            return "numpy"
+        return "compiled+daqp-c" if self._native.api is not None else "compiled"
+
     def stats(self) -> dict[str, Any]:
         """Solve counts and CPU time per MPC solve (s): mean, max, and per drone; the
-        solver used (``daqp`` or ``casadi:PLUGIN``) and, for DAQP, its iterations and
-        failed solves since the last reset (None for CasADi)."""
+        solver used (``daqp`` or ``casadi:PLUGIN``), how a period runs (``period``,
+        :attr:`period_path`) and, for DAQP, its iterations and failed solves since the
+        last reset (None for CasADi)."""
         out = super().stats()
         daqp = [g.daqp for g in self._groups if g.daqp is not None]
+        counts = self._native.daqp_counts() if self._native is not None else None
+        if counts is None and daqp:
+            counts = sum(d.iterations for d in daqp), sum(d.failures for d in daqp)
         times = self.solve_times
         n = len(times)
         out.update(
             {
                 "config": self.config.to_dict(),
                 "solver": self.solver,
-                "qp_iterations": sum(d.iterations for d in daqp) if daqp else None,
-                "qp_failures": sum(d.failures for d in daqp) if daqp else None,
+                "period": self.period_path,
+                "qp_iterations": None if counts is None else counts[0],
+                "qp_failures": None if counts is None else counts[1],
                 "n_solves": n,
                 "n_qp_solves": self.n_qp_solves,
                 "n_shortcuts": self.n_shortcuts,

@@ -15,6 +15,11 @@ gradient and the bounds, so the model starts from that instance's previous activ
 scratch on the same kind of instances). A solve that does not end optimal is retried
 from the empty active set; a second failure gives NaN, on which the controller falls
 back to the clipped LQR.
+
+Where the MPC's compiled period is available, it calls DAQP's C functions directly
+instead (:mod:`.daqp_native`: the same calls in the same order on the same rows, so
+the same plans, tests/sim/test_daqp_native.py); this class stays the path for any other
+DAQP release and without gcc.
 """
 
 from __future__ import annotations
