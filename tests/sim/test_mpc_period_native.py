@@ -71,12 +71,14 @@ def _random_flight(ctls: list[MPCController], seed: int, steps: int = 60) -> lis
     return out
 
 
-@pytest.mark.parametrize("response", RESPONSES)
+@pytest.mark.parametrize(
+    ("response", "horizon"), [*((r, 20) for r in RESPONSES), (None, 11), (RESPONSES[1], 7)]
+)
 def test_compiled_period_equals_numpy_bit_for_bit(
-    monkeypatch: pytest.MonkeyPatch, response: PlantResponse | None
+    monkeypatch: pytest.MonkeyPatch, response: PlantResponse | None, horizon: int
 ) -> None:
-    ref = _controller(monkeypatch, "numpy", response)
-    com = _controller(monkeypatch, "compiled", response)
+    ref = _controller(monkeypatch, "numpy", response, horizon=horizon)
+    com = _controller(monkeypatch, "compiled", response, horizon=horizon)
     a, b = _random_flight([ref, com], seed=15)
     methods = [r[1] for r in a]
     assert 10 < methods.count("qp") < len(methods)  # both branches are exercised
@@ -173,3 +175,18 @@ def test_the_plan_of_the_last_result_is_kept(monkeypatch: pytest.MonkeyPatch) ->
     assert np.array_equal(first.plan, kept)  # not a view of the kernel's buffer
     assert ctl.last_result is not None and not np.array_equal(ctl.last_result.plan, kept)
     assert np.array_equal(ctl.last_result.accelerations, ctl.last_result.plan[0])
+
+
+@pytest.mark.parametrize("horizon", [20, 11])
+def test_the_vectorised_test_equals_the_scalar_one(
+    monkeypatch: pytest.MonkeyPatch, horizon: int
+) -> None:
+    vec = _controller(monkeypatch, "compiled+daqp-c", RESPONSES[1], horizon=horizon)
+    sca = _controller(monkeypatch, "compiled+daqp-c", RESPONSES[1], horizon=horizon)
+    assert vec._native is not None and sca._native is not None
+    if not vec._native.struct.simd:
+        pytest.skip("no AVX2 (or products not fused): the scalar test is the only one")
+    sca._native.struct.simd = 0
+    a, b = _random_flight([vec, sca], seed=21, steps=30)
+    for ra, rb in zip(a, b, strict=True):
+        assert np.array_equal(ra[0], rb[0]) and ra[1:] == rb[1:]

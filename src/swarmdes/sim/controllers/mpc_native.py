@@ -21,6 +21,8 @@ the same (``fused``) or plain multiply-then-add, whichever a probe at bind time 
 to reproduce ``np.matmul`` bit for bit on the group's own matrices (both differ by
 round-off only, where neither does). Elementwise operations are IEEE-exact (the
 library is built without fast-math or contraction, :mod:`swarmdes.foundation.native_build`).
+With fused products on an AVX2 machine the shortcut's test runs four rows at a time
+(the same fused chain in each lane: the same bits, tests/sim/test_mpc_period_native.py).
 
 The failing instances are solved by DAQP either through its Python wrapper
 (:class:`.qp_daqp.DaqpInstances`, between two C calls) or, where
@@ -132,6 +134,9 @@ class MpcKernel:
             keep.extend(self._bind_group(s.groups[q], group, api is not None))
         self.fused = _choose_fused(lib, groups)
         s.fused = int(self.fused)
+        has_avx2 = lib.swarmdes_mpc_has_avx2
+        has_avx2.restype = ctypes.c_int
+        s.simd = int(self.fused and bool(has_avx2()))
         self.api = api
         if api is not None:
             s.use_daqp = 1
@@ -164,6 +169,7 @@ class MpcKernel:
         arrays: dict[str, NDArray[Any]] = {
             "cols": cols,
             "free_": c(group.free),
+            "free_t": c(group.free.T),
             "ggain": c(qp.gradient_gain),
             "voff": c(qp.velocity_offset),
             "cons": c(qp.constraint),

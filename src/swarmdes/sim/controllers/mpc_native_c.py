@@ -32,6 +32,7 @@ GROUP_FIELDS: list[tuple[str, str, str]] = [
     ("error_flag", "int32_t", "its exit flag (0: none)"),
     ("cols", "const int32_t *", "(m) column of each instance among the 3N"),
     ("free_", "const double *", "(2n, nx) [K; V]: unconstrained plan, velocities"),
+    ("free_t", "const double *", "(nx, 2n) its transpose"),
     ("ggain", "const double *", "(n, nx) gradient gain G"),
     ("voff", "const double *", "(n, nx) velocity offset D"),
     ("cons", "const double *", "(n, n) velocity changes A"),
@@ -68,7 +69,7 @@ PERIOD_FIELDS: list[tuple[str, str, str]] = [
     ("use_daqp", "int32_t", "solve from C (api)"),
     ("used_qp", "int32_t", "out: a QP was solved"),
     ("n_instances", "int32_t", "out: instances handed to the solver"),
-    ("pad_", "int32_t", ""),
+    ("simd", "int32_t", "the shortcut's test with AVX2 (fused only)"),
     ("pos", "const double *", "(N, 3) positions"),
     ("sp", "const double *", "(N, 3) position setpoints"),
     ("vel", "const double *", "(N, 3) velocities"),
@@ -218,9 +219,68 @@ DEFINE_TEST(test_plain, , MAC_PLAIN)
 #if HAVE_FUSED
 DEFINE_TEST(test_fused, FUSED_TARGET, MAC_FUSED)
 #endif
-static int test(int fused, const MpcGroup *g, int n, int j, double *u) {
+#if defined(__x86_64__)
+#include <immintrin.h>
+#define HAVE_SIMD 1
+int swarmdes_mpc_has_avx2(void) {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+}
+/* test_fused four rows at a time (the same fused chain in every lane; the rows past a
+   multiple of 4 in scalar code). */
+__attribute__((target("avx2,fma")))
+static int test_avx2(const MpcGroup *g, int n, int j, double *u) {
+    const int m = g->m, K = g->nx, n2 = 2 * n;
+    const double *x = g->x + j, *t = g->free_t;
+    const __m256d b0 = _mm256_set1_pd(x[0]), b1 = _mm256_set1_pd(x[m]);
+    const __m256d b2 = _mm256_set1_pd(x[2 * m]);
+    const __m256d b3 = _mm256_set1_pd(K > 3 ? x[3 * m] : 0.0);
+    const __m256d sign = _mm256_set1_pd(-0.0), zero = _mm256_setzero_pd();
+    const double cs = g->c_acc[j], ras = g->r_acc[j], rss = g->r_speed[j];
+    const __m256d c = _mm256_set1_pd(cs), ra = _mm256_set1_pd(ras), rs = _mm256_set1_pd(rss);
+    for (int part = 0; part < 2; part++) {
+        const int lo = part * n, hi = lo + n;
+        int i = lo;
+        for (; i + 4 <= hi; i += 4) {
+            __m256d y = _mm256_fmadd_pd(_mm256_loadu_pd(t + i), b0, zero);
+            y = _mm256_fmadd_pd(_mm256_loadu_pd(t + n2 + i), b1, y);
+            y = _mm256_fmadd_pd(_mm256_loadu_pd(t + 2 * n2 + i), b2, y);
+            if (K > 3) y = _mm256_fmadd_pd(_mm256_loadu_pd(t + 3 * n2 + i), b3, y);
+            __m256d out;
+            if (part == 0) {
+                _mm256_storeu_pd(u + i, y);
+                out = _mm256_cmp_pd(_mm256_andnot_pd(sign, _mm256_sub_pd(y, c)), ra, _CMP_GT_OQ);
+            } else {
+                out = _mm256_cmp_pd(_mm256_andnot_pd(sign, y), rs, _CMP_GT_OQ);
+            }
+            if (_mm256_movemask_pd(out)) return 1;
+        }
+        for (; i < hi; i++) {
+            double y = __builtin_fma(t[i], x[0], 0.0);
+            y = __builtin_fma(t[n2 + i], x[m], y);
+            y = __builtin_fma(t[2 * n2 + i], x[2 * m], y);
+            if (K > 3) y = __builtin_fma(t[3 * n2 + i], x[3 * m], y);
+            if (part == 0) {
+                u[i] = y;
+                if (fabs(y - cs) > ras) return 1;
+            } else if (fabs(y) > rss) {
+                return 1;
+            }
+        }
+    }
+    return 0;
+}
+#else
+#define HAVE_SIMD 0
+int swarmdes_mpc_has_avx2(void) { return 0; }
+#endif
+
+static int test(const MpcPeriod *p, const MpcGroup *g, int n, int j, double *u) {
+#if HAVE_SIMD
+    if (p->simd) return test_avx2(g, n, j, u);
+#endif
 #if HAVE_FUSED
-    if (fused) return test_fused(g, n, j, u);
+    if (p->fused) return test_fused(g, n, j, u);
 #endif
     return test_plain(g, n, j, u);
 }
@@ -275,7 +335,7 @@ int swarmdes_mpc_prepare(MpcPeriod *p) {
         g->violation = 0.0;
         for (int j = 0; j < m; j++) {
             double u[MAX_HORIZON];
-            const int failing = p->shortcut ? test(p->fused, g, n, j, u) : 1;
+            const int failing = p->shortcut ? test(p, g, n, j, u) : 1;
             if (!failing)
                 for (int i = 0; i < n; i++) p->plan[i * n3 + g->cols[j]] = u[i];
             if (failing) {
