@@ -32,7 +32,7 @@ from __future__ import annotations
 import ctypes
 import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra, require
 
@@ -40,6 +40,9 @@ try:
     import numpy as np
 except ImportError as _exc:  # pragma: no cover
     raise missing_extra("numpy", "sim") from _exc
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 __all__ = [
     "PINNED_VERSION",
@@ -286,24 +289,37 @@ def daqp_version(module: Any) -> str | None:
 _CHECKED: dict[str, DaqpApi | None] = {}
 
 
+def generic_values(shape: tuple[int, ...], phase: float) -> NDArray[np.float64]:
+    """Deterministic values in [-1, 1] with full mantissas (sines of an irrational
+    progression): data for the checks without importing ``numpy.random``, which would
+    cost a mission run about 8 ms of CPU."""
+    size = int(np.prod(shape))
+    values: NDArray[np.float64] = np.sin(np.arange(1, size + 1) * 2.718281828459045 + phase)
+    return values.reshape(shape)
+
+
 def daqp_c_api(lib: ctypes.CDLL) -> DaqpApi | None:
     """DAQP's C functions when the installed ``daqp`` is :data:`PINNED_VERSION` and its
     layout passes the check through ``lib`` (a library built with :data:`DAQP_C`, the
-    MPC kernel's: its ``swarmdes_daqp_check``); else None. Checked once per process.
+    MPC kernel's: its ``swarmdes_daqp_check``); else None. Checked once per process and
+    module file.
     ``SWARMDES_DAQP_C=0`` in the environment turns the C path off."""
     if os.environ.get("SWARMDES_DAQP_C", "1") == "0":
         return None
-    key = "api"
+    try:
+        daqp = require("daqp", "sim")
+    except ImportError:
+        return None  # not cached: the package may be importable later (tests)
+    key = str(getattr(daqp, "__file__", ""))
     if key in _CHECKED:
         return _CHECKED[key]
     api: DaqpApi | None = None
     try:
-        daqp = require("daqp", "sim")
-        if daqp_version(daqp) == PINNED_VERSION and isinstance(daqp.__file__, str):
-            candidate = DaqpApi(daqp.__file__)
+        if daqp_version(daqp) == PINNED_VERSION and key:
+            candidate = DaqpApi(key)
             if _layout_holds(lib, candidate, daqp):
                 api = candidate
-    except (ImportError, OSError, AttributeError):
+    except (OSError, AttributeError):  # no such symbol, or the module cannot be opened
         api = None
     _CHECKED[key] = api
     return api
@@ -314,10 +330,9 @@ def _layout_holds(lib: ctypes.CDLL, api: DaqpApi, daqp: Any) -> bool:
     the workspace must hold what DAQP put there where the layout says, and the plan
     must be :class:`daqp.Model`'s."""
     n = 6
-    rng = np.random.default_rng(7)
-    m_half = rng.normal(size=(n, n))
+    m_half = generic_values((n, n), 0.7)
     hess = np.ascontiguousarray(m_half @ m_half.T + n * np.eye(n))
-    f = np.ascontiguousarray(rng.normal(size=n) * 8.0)
+    f = np.ascontiguousarray(generic_values((n,), 1.9) * 8.0)
     a = np.ascontiguousarray(np.tril(np.ones((n, n))))
     upper = np.ascontiguousarray(np.r_[np.full(n, 0.5), np.full(n, 0.8)])
     lower = np.ascontiguousarray(-upper)

@@ -42,7 +42,7 @@ import weakref
 from typing import TYPE_CHECKING, Any
 
 from ...foundation.native_build import load_optional
-from .daqp_native import DaqpApi, DaqpProblemStruct, DaqpSettingsStruct
+from .daqp_native import DaqpApi, DaqpProblemStruct, DaqpSettingsStruct, generic_values
 from .mpc_native_c import GROUP_FIELDS, MAX_HORIZON, PERIOD_C, PERIOD_FIELDS, ctypes_fields
 
 try:
@@ -264,7 +264,7 @@ class MpcKernel:
 
 def _choose_fused(lib: ctypes.CDLL, groups: list[InstanceGroup]) -> bool:
     """Whether fused multiply-adds reproduce ``np.matmul`` on the groups' products (the
-    probe: random states through each group's matrices, in the shapes of a period)."""
+    probe: generic states through each group's matrices, in the shapes of a period)."""
     fn = lib.swarmdes_mpc_product
     ptr = ctypes.c_void_p
     fn.argtypes = [ctypes.c_int, ptr, ctypes.c_int, ctypes.c_int, ptr, ctypes.c_int, ptr]
@@ -272,12 +272,11 @@ def _choose_fused(lib: ctypes.CDLL, groups: list[InstanceGroup]) -> bool:
     has_fma = lib.swarmdes_mpc_has_fma
     has_fma.restype = ctypes.c_int
     modes = [True, False] if has_fma() else [False]
-    rng = np.random.default_rng(20260415)
     cases = []
     for group in groups:
         qp = group.qp
         nx = qp.gradient_gain.shape[1]
-        x = rng.normal(size=(nx, group.m)) * np.array([3.0, 1.0, 0.3, 1.0][:nx])[:, None]
+        x = generic_values((nx, group.m), 0.3) * np.array([3.0, 1.0, 0.3, 1.0][:nx])[:, None]
         g_rows = np.empty((group.m, qp.horizon))
         np.matmul(qp.gradient_gain, x, out=g_rows.T)  # as the NumPy path writes them
         cases += [(np.ascontiguousarray(group.free), x, group.free @ x)]
