@@ -19,7 +19,6 @@ from swarmdes.sim.backends import (
     make_backend,
 )
 from swarmdes.sim.backends import pybullet_backend as pybullet_module
-from swarmdes.sim.controllers.mpc import MPCController
 from swarmdes.sim.controllers.pid import PIDGains
 from swarmdes.sim.controllers.state import Setpoints
 from swarmdes.sim.crazyflie import Effects
@@ -31,25 +30,6 @@ from swarmdes.sim.scenario import make_spec
 def _native() -> None:
     if bullet_native.native_library() is None:
         pytest.skip("compiled kernels off, or PyBullet's C API not found")
-
-
-@pytest.fixture
-def mpc_in_loop(monkeypatch: pytest.MonkeyPatch) -> None:
-    """MPCController.native_steps as it reads with its rotor-speed check written as
-    ``not self.native_output(loop)`` (the loop runs the inner loop): a loop that runs
-    the attitude law is treated as an acceleration output's."""
-    original = MPCController.native_steps
-
-    def native_steps(self: MPCController, loop: Any, sp: Setpoints, steps: int) -> int:
-        if not getattr(loop, "runs_attitude", False):
-            return original(self, loop, sp, steps)
-        attitude, self.attitude = self.attitude, None
-        try:
-            return original(self, loop, sp, steps)
-        finally:
-            self.attitude = attitude
-
-    monkeypatch.setattr(MPCController, "native_steps", native_steps)
 
 
 @pytest.fixture
@@ -123,7 +103,6 @@ def _fly(controller: str, compiled: bool, effects: Effects, n: int = 4) -> list[
         ("pid", Effects(downwash=True, motor_time_constant=0.03)),
     ],
 )
-@pytest.mark.usefixtures("mpc_in_loop")
 def test_advance_is_bitwise_stepping(
     controller: str, effects: Effects, compiled_steps: list[int]
 ) -> None:
@@ -136,7 +115,6 @@ def test_advance_is_bitwise_stepping(
 
 
 @pytest.mark.parametrize("controller", ["pid", "mpc"])
-@pytest.mark.usefixtures("mpc_in_loop")
 def test_a_run_with_avoidance_is_the_same_compiled_or_stepped(
     controller: str, compiled_steps: list[int], monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -337,9 +337,10 @@ class MPCController(Controller):
     def native_steps(self, loop: Any, setpoints: Setpoints, steps: int) -> int:
         # Between two solves the command is the held plan's first acceleration, and the
         # lag estimate follows the commands sent: what the compiled point-mass loop does
-        # with COMMAND_HELD (and mpc_lag), in the same operations. A solve step, a rigid
-        # body (rotor-speed output), a subclass or a fresh swarm size stay in Python.
-        if type(self) is not MPCController or self.attitude is not None:
+        # with COMMAND_HELD (and mpc_lag), in the same operations (then, for rotor
+        # speeds, the inner loop, where the loop runs it: native_output). A solve step,
+        # a subclass or a fresh swarm size stay in Python.
+        if type(self) is not MPCController or not self.native_output(loop):
             return 0
         phase = self._tick % self.steps_per_solve
         if self.n_drones != loop.n or phase == 0:
