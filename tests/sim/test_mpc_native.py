@@ -56,10 +56,12 @@ def test_mpc_held_steps_run_compiled() -> None:
     backend = KinematicBackend(3, "mpc")
     backend.reset(np.zeros((3, 3)))
     calls: list[int] = []
-    backend.step = lambda sp: calls.append(1) or KinematicBackend.step(backend, sp)  # type: ignore[method-assign]
+    ctrl = backend.controller
+    compute = ctrl.compute
+    ctrl.compute = lambda t, st, sp: calls.append(1) or compute(t, st, sp)  # type: ignore[method-assign]
     backend.advance(np.ones((3, 3)), 10)
     # steps 0 and 5 solve the MPC (in Python); the 8 held steps between run compiled
-    assert len(calls) == 2 and backend.controller._tick == 10
+    assert len(calls) == 2 and ctrl._tick == 10 and backend.steps == 10
 
 
 @pytest.mark.parametrize("backend", ["kinematic", "twin"])

@@ -20,7 +20,7 @@ from ..controllers.state import Setpoints, as_setpoints
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError
 from ..dynamics import rotation_from_yaw
 from .base import Backend
-from .point_mass_native import PointMassLoop, point_mass_library
+from .point_mass_native import COMMAND_HELD, PointMassLoop, point_mass_library
 
 try:
     import numpy as np
@@ -107,8 +107,8 @@ class KinematicBackend(Backend):
         done = 0
         while done < steps:
             want = ctrl.native_steps(loop, sp, steps - done)
-            if want <= 0:
-                state = self.step(sp)
+            if want <= 0:  # the controller's step in Python (an MPC solve)
+                state = self._python_command_step(loop, sp, state)
                 done += 1
                 continue
             seen = (check, None if check is None else check.version)
@@ -137,8 +137,39 @@ class KinematicBackend(Backend):
                 self._state = self._loop_state = state
                 done += taken
             if taken < want:  # the filter changes this step's commands: in Python
-                state = self.step(sp)
+                state = self._python_command_step(loop, sp, state)
                 done += 1
+        return state
+
+    def _python_command_step(
+        self, loop: PointMassLoop, sp: Setpoints, state: SwarmState
+    ) -> SwarmState:
+        """:meth:`step` with the command from :meth:`Controller.compute` (a solve, the
+        filter's QP) and the plant's step compiled: the loop holds that command for
+        one step, without the filter's test (the command is the filter's) or the
+        controller's own updates (compute made them), then gets its settings back."""
+        command = self.controller.compute(self._steps * self.dt, state, sp)
+        self._steps += 1
+        s = loop.struct
+        kept = (s.command, s.mpc_lag, s.check)
+        s.command, s.mpc_lag, s.check = COMMAND_HELD, 0, 0
+        loop.held[: self.n_drones] = command
+        if state is not self._loop_state:
+            loop.p[...] = state.positions
+            loop.v[...] = state.velocities
+        self._load_plant(loop)
+        loop.run(1)
+        self._store_plant(loop)
+        s.command, s.mpc_lag, s.check = kept
+        state = SwarmState(
+            self._steps * self.dt,
+            loop.p.copy(),
+            loop.v.copy(),
+            self._attitudes,
+            self._rotations,
+            self._zeros,
+        )
+        self._state = self._loop_state = state
         return state
 
     def _loop(self) -> PointMassLoop | None:

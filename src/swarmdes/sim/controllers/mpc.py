@@ -198,6 +198,20 @@ def resolve_solver(name: str) -> str:
     return name if name.startswith("casadi:") else f"casadi:{name}"
 
 
+def _command_held() -> int:
+    """The compiled point-mass loop's code for a held command (its module is a layer
+    up, imported at the first use)."""
+    global _COMMAND_HELD
+    if _COMMAND_HELD is None:
+        from ..backends.point_mass_native import COMMAND_HELD
+
+        _COMMAND_HELD = COMMAND_HELD
+    return _COMMAND_HELD
+
+
+_COMMAND_HELD: int | None = None
+
+
 class MPCController(Controller):
     """Linear MPC for N drones (see the module docstring); one batched QP solve per period."""
 
@@ -340,20 +354,24 @@ class MPCController(Controller):
         # with COMMAND_HELD (and mpc_lag), in the same operations (then, for rotor
         # speeds, the inner loop, where the loop runs it: native_output). A solve step,
         # a subclass or a fresh swarm size stay in Python.
-        if type(self) is not MPCController or not self.native_output(loop):
-            return 0
         phase = self._tick % self.steps_per_solve
-        if self.n_drones != loop.n or phase == 0:
+        if (
+            phase == 0
+            or self.n_drones != loop.n
+            or type(self) is not MPCController
+            or not self.native_output(loop)
+        ):
             return 0
-        from ..backends.point_mass_native import COMMAND_HELD  # the loop's (a layer up)
-
-        s = loop.struct
-        s.command = COMMAND_HELD
-        s.mpc_lag, s.mpc_lag_w = int(self._lag_weight > 0.0), self._lag_weight
+        lagged = self._lag_weight > 0.0
+        if loop.configured_by is not self:
+            s = loop.struct
+            s.command = _command_held()
+            s.mpc_lag, s.mpc_lag_w = int(lagged), self._lag_weight
+            loop.configured_by = self
         loop.held[: self.n_drones] = self._held
-        loop.a_hat[...] = self._a_hat
-        loop.last[...] = self.last_acceleration
-        loop.configured_by = self
+        if lagged:  # (the loop reads the estimate and the last command only for it)
+            loop.a_hat[...] = self._a_hat
+            loop.last[...] = self.last_acceleration
         return min(steps, self.steps_per_solve - phase)
 
     def native_taken(self, loop: Any, taken: int) -> None:
