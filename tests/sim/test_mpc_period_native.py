@@ -190,3 +190,16 @@ def test_the_vectorised_test_equals_the_scalar_one(
     a, b = _random_flight([vec, sca], seed=21, steps=30)
     for ra, rb in zip(a, b, strict=True):
         assert np.array_equal(ra[0], rb[0]) and ra[1:] == rb[1:]
+
+
+def test_a_horizon_beyond_the_kernel_runs_on_the_numpy_path() -> None:
+    """The kernel's stack buffers hold MAX_HORIZON steps: a longer horizon is the NumPy
+    path's (as without gcc), not an error at reset."""
+    from swarmdes.sim.controllers.mpc_native_c import MAX_HORIZON
+
+    ctl = MPCController(MPCConfig(horizon=MAX_HORIZON + 1))
+    ctl.reset(1)
+    assert ctl.period_path == "numpy"
+    pos = np.zeros((1, 3))
+    res = ctl.solve(0.0, _state(pos, pos), Setpoints(pos + 0.5))
+    assert res.plan.shape == (MAX_HORIZON + 1, 1, 3) and res.accelerations[0, 0] > 0.0

@@ -65,6 +65,7 @@ from .catalogue import CONTROL_RATE
 from .daqp_native import daqp_c_api
 from .inner_model import PlantResponse, hover_drag, identify_inner_loop
 from .mpc_native import MpcKernel, mpc_library
+from .mpc_native_c import MAX_HORIZON
 from .qp import CondensedQP, build_condensed_qp
 from .qp_casadi import CasadiInstances, casadi_conic
 from .qp_daqp import DEFAULT_SETTINGS, DaqpInstances, daqp_available
@@ -296,7 +297,9 @@ class MPCController(Controller):
         if self._native is not None:
             self._native.close()
             self._native = None
-        lib = mpc_library() if self.solver == "daqp" else None
+        # the kernel's buffers hold MAX_HORIZON steps: a longer horizon runs in NumPy
+        compiled = self.solver == "daqp" and self.qp.horizon <= MAX_HORIZON
+        lib = mpc_library() if compiled else None
         api = daqp_c_api(lib) if lib is not None else None
         for group in self._groups:
             if self.solver != "daqp":
