@@ -240,3 +240,21 @@ def test_solve_dare_refuses_an_unstabilisable_system():
     b = np.array([[0.0], [1.0]])
     with pytest.raises(ValueError, match="riccati equation"):
         solve_dare(a, b, np.eye(2), np.eye(1))
+
+
+@pytest.mark.parametrize("rate", [1e-10, 1e-100])
+def test_an_mpc_rate_without_a_riccati_solution_is_a_one_line_error(
+    rate: float, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A rate the MPC accepts (it divides 240 Hz) but whose period has no stabilising
+    Riccati solution, or overflows it, names the rate (exit 2 at the CLI, no traceback)."""
+    from swarmdes.cli import main
+    from swarmdes.sim.crazyflie import ParameterError
+
+    with pytest.raises(ParameterError, match="mpc rate="):
+        build_condensed_qp(MPCConfig(rate=rate))
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f"mpc_rate_hz = {rate!r}\nmax_time_s = 0.1\n")
+    assert main(["simulate", "--spec", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert "mpc rate=" in err and "Traceback" not in err

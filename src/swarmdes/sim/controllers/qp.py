@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
 from ...foundation.extras import missing_extra
+from ..crazyflie import ParameterError
 
 try:
     import numpy as np
@@ -189,7 +190,10 @@ def build_condensed_qp(
     r = np.array([[config.r_acceleration]])
     # With q_velocity = 0 (q, a) is still detectable through the position, so the DARE
     # has a stabilising solution (the lag state is seen through the velocity).
-    p_term = solve_dare(a, b, q, r)
+    try:
+        p_term = solve_dare(a, b, q, r)
+    except ValueError as err:  # LinAlgError too: a period so long the model overflows
+        raise ParameterError(f"mpc rate={config.rate!r} Hz: {err}") from None
     # Stacked predictions X = Phi x0 + Gamma U, X = (x_1, ..., x_N).
     phi = np.zeros((nx * n, nx))
     gamma = np.zeros((nx * n, n))
