@@ -189,3 +189,22 @@ def test_the_environment_turns_the_c_path_off(monkeypatch: pytest.MonkeyPatch) -
     assert daqp_c_api(LIB) is None
     monkeypatch.delenv("SWARMDES_DAQP_C")
     assert daqp_c_api(LIB) is not None
+
+
+def test_settings_are_converted_as_the_wrapper_converts_them() -> None:
+    """An integer setting given as a float (``iter_limit=100.7``) is truncated, as
+    :attr:`daqp.Model.settings` does, not refused: the compiled period accepts what the
+    wrapper's path accepts."""
+    assert LIB is not None
+    api = daqp_c_api(LIB)
+    assert api is not None
+    given = {"iter_limit": 100.7, "cycle_tol": 4.0, "primal_tol": 1}
+    s = api.settings(given)
+    model = daqp.Model()
+    model.settings = given
+    want = model.settings
+    assert (s.iter_limit, s.cycle_tol, s.primal_tol) == (100, 4, 1.0)
+    assert all(getattr(s, k) == want[k] for k in given)
+    ctl = MPCController(MPCConfig(solver_options=given))
+    ctl.reset(1)
+    assert ctl.period_path == "compiled+daqp-c"

@@ -211,11 +211,15 @@ SETTING_NAMES = (
 )  # fmt: skip
 
 
+#: The settings of C type int (the others are doubles).
+_INT_SETTINGS = ("cycle_tol", "iter_limit", "eq_reduction", "presolve")
+
+
 class DaqpSettingsStruct(ctypes.Structure):
     """DAQPSettings of DAQP 0.11.0."""
 
     _fields_ = [
-        *((name, _I if name in ("cycle_tol", "iter_limit", "eq_reduction", "presolve") else _D)
+        *((name, _I if name in _INT_SETTINGS else _D)
           for name in SETTING_NAMES),
     ]  # fmt: skip
 
@@ -254,12 +258,13 @@ class DaqpApi:
 
     def settings(self, values: dict[str, Any]) -> DaqpSettingsStruct:
         """DAQP's defaults, then ``values`` where they name a setting (other keys are
-        ignored, as :attr:`daqp.Model.settings` ignores them)."""
+        ignored, and the integer ones truncated, as :attr:`daqp.Model.settings` does)."""
         s = DaqpSettingsStruct()
         self._defaults(ctypes.byref(s))
         for name in SETTING_NAMES:
             if name in values:
-                setattr(s, name, values[name])
+                value = values[name]
+                setattr(s, name, int(value) if name in _INT_SETTINGS else float(value))
         return s
 
 
