@@ -59,3 +59,11 @@ def test_files_round_trip(tmp_path: Path) -> None:
     assert load_spec(tmp_path / "s.toml") == spec == load_spec(tmp_path / "s.json")
     with pytest.raises(ModelError, match="unknown key 'colour'"):
         ScenarioSpec.from_dict({"colour": 1})
+
+
+def test_a_swarm_of_one_cannot_lose_its_only_drone() -> None:
+    """The lost drone rejoins the swarm: one drone must stay with it (the CLI's
+    ``--drones 1`` was a traceback in the patrol)."""
+    with pytest.raises(ModelError, match="1 lost drone of 1; at most 0 may be lost"):
+        ScenarioSpec(drones=1)
+    assert ScenarioSpec(drones=2).drones == 2

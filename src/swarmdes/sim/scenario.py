@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..des.errors import ModelError
-from ..foundation.validation import is_finite_number, shown
+from ..foundation.validation import counted, is_finite_number, shown
 from ..mission.catalogue import PAPER_TRIALS
 from ..mission.grid import MapSpec, ZoneEstimate
 from ..mission.supervisors import REGROUP_STRATEGIES
@@ -273,10 +273,10 @@ class ScenarioSpec:
     def _check_losses(self) -> None:
         losses = self.loss_list()
         where = f"scenario {self.name}"
-        if len(losses) > self.drones - 1 and len(losses) > 1:
+        if len(losses) > self.drones - 1:
             raise ModelError(
-                f"{where}: {len(losses)} lost drones of {self.drones}; at most "
-                f"{self.drones - 1} may be lost (one must stay with the swarm)"
+                f"{where}: {counted(len(losses), 'lost drone')} of {self.drones}; at most "
+                f"{self.drones - 1} may be lost (one must stay with the swarm it rejoins)"
             )
         named: set[int] = set()
         for k, loss in enumerate(losses):
