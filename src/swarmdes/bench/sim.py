@@ -3,7 +3,8 @@
 Scenario (the paper's patrol in miniature): drones on a 0.6 m grid at 1 m
 altitude, each flying the corners of its own 1 m square, a new corner every 2.5 s --
 so every run mixes constrained transits (speed and acceleration limits active) with
-holds. The control loop runs at 240 Hz; the MPC at its default 48 Hz.
+holds. The control loop runs at 240 Hz, advanced five steps at a time (from one 48 Hz
+sensing instant to the next, as the hybrid loop advances it); the MPC at its default 48 Hz.
 
 Real-time factor = simulated seconds / process CPU seconds of the stepping loop
 (``time.process_time``; construction excluded, reported separately). BLAS threads are
@@ -36,6 +37,8 @@ __all__ = ["run_sim_benchmark", "run_lost_benchmark", "physics_floor", "format_t
 
 _CORNERS = ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (1.0, 1.0, 0.0), (0.0, 1.0, 0.0))
 _LEG = 2.5  # s per corner
+#: Steps per Backend.advance call: the 240 Hz steps between two 48 Hz sensing instants.
+_SENSE_STEPS = 5
 
 
 def _start_positions(n: int) -> Any:
@@ -62,10 +65,13 @@ def _run_one(
         corners = [start + np.array(c) for c in _CORNERS]
         steps = int(round(seconds / sim.dt))
         per_leg = int(round(_LEG / sim.dt))
-        step = sim.step
+        advance = sim.advance
         w0, c0 = time.perf_counter(), time.process_time()
-        for k in range(steps):
-            state = step(corners[(k // per_leg + 1) % 4])
+        k = 0
+        while k < steps:  # as the hybrid loop steps: up to each 48 Hz sensing instant
+            n_k = min(_SENSE_STEPS, steps - k, per_leg - k % per_leg)
+            state = advance(corners[(k // per_leg + 1) % 4], n_k)
+            k += n_k
         cpu = time.process_time() - c0
         wall = time.perf_counter() - w0
         target = corners[((steps - 1) // per_leg + 1) % 4]
@@ -87,7 +93,7 @@ def _run_one(
         "final_err_m": final_err,
     }
     if controller == "mpc":
-        row["mpc_solver"] = ctl["config"]["solver"]
+        row["mpc_solver"] = ctl.get("solver", ctl["config"]["solver"])
         row["mpc_rate_hz"] = ctl["config"]["rate"]
         row["mpc_solves"] = ctl["n_solves"]
         row["mpc_qp_share"] = ctl["n_qp_solves"] / max(ctl["n_solves"], 1)
@@ -177,7 +183,7 @@ def run_sim_benchmark(
     backends: Sequence[str] = ("kinematic", "pybullet"),
     controllers: Sequence[str] = ("mpc", "pid"),
     *,
-    mpc_solver: str = "qpoases",
+    mpc_solver: str = "auto",
     mpc_rate: float = 48.0,
     repeat: int = 3,
     print_table: bool = True,
@@ -231,8 +237,9 @@ def run_sim_benchmark(
         print(
             "us/step = process CPU us per 240 Hz step (time.process_time); RTF = simulated s "
             "/ CPU s; x floor = us/step over the bare-physics floor of the same N measured "
-            f"in this run. MPC {mpc_rate:g} Hz, horizon {mpc.horizon}, CasADi conic plugin "
-            f"{mpc_solver!r}. Best of {repeat} runs, then their median."
+            f"in this run. MPC {mpc_rate:g} Hz, horizon {mpc.horizon}, solver "
+            f"{mpc_solver!r}. Steps run as the hybrid loop runs them, 5 per advance call. "
+            f"Best of {repeat} runs, then their median."
         )
     if lost and "pybullet" in backends and "mpc" in controllers:
         print()
@@ -328,7 +335,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--drones", type=int, nargs="+", default=[1, 10])
     parser.add_argument("--backends", nargs="+", default=["kinematic", "pybullet"])
     parser.add_argument("--controllers", nargs="+", default=["mpc", "pid"])
-    parser.add_argument("--solver", default="qpoases", help="CasADi conic plugin of the MPC")
+    parser.add_argument(
+        "--solver",
+        default="auto",
+        help="the MPC's QP solver (MPCConfig.solver: auto, daqp, or a CasADi conic plugin)",
+    )
     parser.add_argument("--mpc-rate", type=float, default=48.0, help="MPC rate in Hz")
     parser.add_argument("--repeat", type=int, default=3, help="runs per combination")
     args = parser.parse_args(argv)
