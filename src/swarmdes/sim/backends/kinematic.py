@@ -126,15 +126,7 @@ class KinematicBackend(Backend):
                 ctrl.native_taken(loop, taken)
                 self._store_plant(loop)
                 self._steps += taken
-                state = SwarmState(
-                    self._steps * self.dt,
-                    loop.p.copy(),
-                    loop.v.copy(),
-                    self._attitudes,
-                    self._rotations,
-                    self._zeros,
-                )
-                self._state = self._loop_state = state
+                state = self._state_from_loop(loop)
                 done += taken
             if taken < want:  # the filter changes this step's commands: in Python
                 state = self._python_command_step(loop, sp, state)
@@ -161,6 +153,11 @@ class KinematicBackend(Backend):
         loop.run(1)
         self._store_plant(loop)
         s.command, s.mpc_lag, s.check = kept
+        return self._state_from_loop(loop)
+
+    def _state_from_loop(self, loop: PointMassLoop) -> SwarmState:
+        """The state the loop's buffers hold (copied: a state is a snapshot), now the
+        backend's."""
         state = SwarmState(
             self._steps * self.dt,
             loop.p.copy(),
