@@ -68,7 +68,7 @@ def test_results_json_has_every_table_row_with_its_spec(table: tuple[Path, Any])
         assert spec_key(run.spec) == spec_key(spec)
         assert run.recovery_time_s == r["recovery_time_s"] and run.moves == r["moves"]
     assert data["map"] == MapSpec().to_dict()
-    assert set(data["versions"]) == {"python", "swarmdes", "numpy", "pybullet", "casadi"}
+    assert set(data["versions"]) == {"python", "swarmdes", "numpy", "pybullet", "casadi", "daqp"}
     assert data["versions"]["numpy"] == np.__version__
 
 

@@ -247,11 +247,10 @@ def run_sim_benchmark(
         # the goals, on the mission command itself, against this run's floor
         from .sim_goals import format_goals, run_mission_goals
 
-        floor = floors.get(10, (physics_floor(10, seconds),))[0]
-        goals = run_mission_goals(floor, repeat=repeat)
-        if print_table:
+        if print_table:  # (nine fresh processes: only when someone reads them)
+            floor = floors[10][0] if 10 in floors else physics_floor(10, seconds)
             print()
-            print(format_goals(goals, floor))
+            print(format_goals(run_mission_goals(floor, repeat=repeat), floor))
     return rows
 
 

@@ -19,6 +19,8 @@ import sys
 from collections.abc import Sequence
 from typing import Any
 
+from ..sim.controllers.catalogue import CONTROL_RATE
+
 __all__ = ["MISSION_ARGS", "GOALS", "run_mission_goals", "format_goals"]
 
 #: The mission command's arguments (after ``swarmdes simulate``).
@@ -33,8 +35,6 @@ GOALS: dict[tuple[str, str], tuple[str, float]] = {
     ("kinematic", "mpc"): ("rtf", 200.0),
     ("pybullet", "mpc"): ("floor", 5.0),
 }
-
-_RATE = 240.0
 
 
 def _one(backend: str, controller: str) -> dict[str, Any]:
@@ -60,7 +60,7 @@ def run_mission_goals(
     for backend, controller in combos:
         runs = [_one(backend, controller) for _ in range(repeat)]
         best = min(runs, key=lambda r: r["cpu_s"])
-        steps = best["sim_s"] * _RATE
+        steps = best["sim_s"] * CONTROL_RATE
         us = 1e6 * best["cpu_s"] / steps
         rtf = best["sim_s"] / max(best["cpu_s"], 1e-9)
         ratio = us / floor_us if floor_us else None

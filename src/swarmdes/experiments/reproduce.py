@@ -78,7 +78,7 @@ T1S2_NOTE = (
     "goes on with the rest of its strategy{ours}, so this row takes longer than start 1. "
     'Reported side by side, not tuned to (docs/design.md, "Trial 1, start 2").'
 )
-_PACKAGES = ("swarmdes", "numpy", "pybullet", "casadi")
+_PACKAGES = ("swarmdes", "numpy", "pybullet", "casadi", "daqp")
 
 
 @dataclass

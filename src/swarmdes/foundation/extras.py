@@ -22,6 +22,7 @@ EXTRA_OF: dict[str, str] = {
     "scipy": "sim",
     "pybullet": "sim",
     "casadi": "sim",
+    "daqp": "sim",
     "matplotlib": "report",
     "dask": "dist",
     "distributed": "dist",

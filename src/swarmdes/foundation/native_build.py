@@ -2,7 +2,8 @@
 
 One home for the project's run-time C builds: the recovery engine's generated solver
 (:mod:`swarmdes.recovery.cengine`) and the simulator's compiled loops
-(:mod:`swarmdes.sim.native`). A library is keyed by the SHA-256 of its sources and
+(``swarmdes.sim``: ``avoidance_kernel``, ``native_rigid``, ``backends.point_mass_native``,
+``controllers.mpc_native``). A library is keyed by the SHA-256 of its sources and
 flags and kept in a private cache directory (mode 0700, owned by the user) under the
 system temp dir, so a second process loads it with one ``dlopen`` (about a millisecond),
 where a JIT compiler pays its own start-up in every process.
@@ -140,13 +141,16 @@ def load_optional(prefix: str, source: str) -> ctypes.CDLL | None:
     """The library built from the one C file ``source``, or None where the compiled path
     is off (:func:`native_enabled`) or the build fails (the caller falls back to NumPy).
 
-    Loaded once per process and source.
+    Built and loaded once per process and source; ``SWARMDES_NATIVE=0`` set later in
+    the process still turns it off.
     """
+    if os.environ.get("SWARMDES_NATIVE", "1") == "0":
+        return None
     key = prefix + "\0" + source
     if key in _LOADED:
         return _LOADED[key]
     lib: ctypes.CDLL | None = None
-    if native_enabled():
+    if shutil.which("gcc") is not None:
         try:
             lib = ctypes.CDLL(str(build_shared_library(prefix, {"m.c": source}, "m.c")))
         except (OSError, SwarmdesError):

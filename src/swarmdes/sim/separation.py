@@ -38,8 +38,9 @@ skipped and they are returned unchanged.
 **Solvers.** By default the QP goes straight to DAQP (Arnström, Bemporad & Axehill,
 "A dual active-set solver for embedded quadratic programming using recursive LDLᵀ
 updates", IEEE TAC 67(8), 2022; PyPI ``daqp``, part of the ``sim`` extra): a dense
-dual active-set solver whose Python call costs tens of µs on this small dense QP,
-where CasADi's ``conic`` call machinery costs about half a millisecond. Any CasADi
+dual active-set solver called directly, without CasADi's ``conic`` call machinery
+(most of a small solve's cost; the avoidance statistics' ``mean_solve_ms`` of a run
+with ``SafetyFilter(solver="qpoases")`` against the default show it). Any CasADi
 conic plugin (qpOASES, the solver the MPC uses, OSQP, ...) stays selectable and is
 the fallback when ``daqp`` is not installed; both give the same optimum (the QP is
 strictly convex).

@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from ...foundation.native_build import load_optional
 from ..avoidance_kernel import SAFE_CHECK_C, SafeCheckStruct, address
+from ..controllers.base import COMMAND_HELD, COMMAND_PID
 
 try:
     import numpy as np
@@ -43,9 +44,7 @@ __all__ = [
     "point_mass_library",
 ]
 
-#: The command of each step: the PID position controller, or a held acceleration.
-COMMAND_PID = 0
-COMMAND_HELD = 1
+# (the command codes' home is the controllers' base: they set them)
 
 #: The loop's structure and its controller part, as C (``pm_command``: this step's
 #: commands into ``u`` from ``p``, ``v``; ``pm_commit``: the controller's own state once

@@ -2,7 +2,8 @@
 
 ``make_controller("mpc" | "pid", output=...)`` builds one; ``output="acceleration"``
 drives the kinematic point mass, ``output="rpm"`` the PyBullet rigid body through
-:mod:`.attitude`. CasADi is imported only when an MPC is built.
+:mod:`.attitude`. CasADi is imported only when an MPC uses one of its conic plugins
+(the default QP solver is DAQP, called directly).
 
 Importing this package loads no NumPy: :data:`CONTROLLERS` and :data:`CONTROL_RATE`
 come from :mod:`.catalogue`, every other name is imported from its module on first use.

@@ -33,9 +33,15 @@ except ImportError as _exc:  # pragma: no cover - exercised by monkeypatched imp
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["Output", "Controller"]
+__all__ = ["Output", "Controller", "COMMAND_PID", "COMMAND_HELD"]
 
 Output = Literal["acceleration", "rpm"]
+
+#: The command a compiled loop computes each step (its ``struct.command``, set by a
+#: controller's :meth:`Controller.native_steps`): the PID position law, or a held
+#: acceleration (the MPC's plan between solves).
+COMMAND_PID = 0
+COMMAND_HELD = 1
 
 
 class Controller(ABC):

@@ -2,7 +2,7 @@
 and the control rate every backend steps at.
 
 Scenario specs and the command line validate against these, so they live apart from
-the controllers themselves (which need NumPy, and CasADi for the MPC).
+the controllers themselves (which need NumPy, and DAQP or CasADi for the MPC).
 """
 
 from __future__ import annotations

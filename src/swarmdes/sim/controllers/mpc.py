@@ -24,9 +24,10 @@ Solvers (:attr:`MPCConfig.solver`):
   of the ``sim`` extra), else CasADi's ``"qpoases"``; both give the same optimum (to
   1e-6, tests/sim/test_qp_daqp.py). :meth:`MPCController.stats` names the one used.
 * ``"daqp"``: the DAQP package called directly, NOT through CasADi: one hot-started
-  workspace per drone and axis, through its C functions (:mod:`.daqp_native`, about
-  4 us an instance) or its Python wrapper (:mod:`.qp_daqp`, about 10 us). CasADi is
-  not imported.
+  workspace per drone and axis, through its C functions (:mod:`.daqp_native`) or its
+  Python wrapper (:mod:`.qp_daqp`). CasADi is not imported. (``swarmdes bench sim``
+  prints the CPU of a period for the swarm: 0.013 ms for 10 drones against 0.31 ms
+  with ``--solver qpoases``, docs/simulation.md.)
 * any other name goes through CasADi's :func:`casadi.conic` (:mod:`.qp_casadi`):
   ``"qpoases"``, ``"osqp"``, ``"qrqp"``, ...; ``"casadi:NAME"`` names CasADi's plugin
   NAME explicitly, e.g. ``"casadi:daqp"`` for CasADi's own DAQP interface. CasADi is
@@ -60,7 +61,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from ...foundation.extras import missing_extra
 from ..crazyflie import CrazyflieParams, Effects, FlightLimits, ParameterError, check_positive
-from .base import Controller, Output
+from .base import COMMAND_HELD, Controller, Output
 from .catalogue import CONTROL_RATE
 from .daqp_native import daqp_c_api
 from .inner_model import PlantResponse, hover_drag, identify_inner_loop
@@ -197,20 +198,6 @@ def resolve_solver(name: str) -> str:
             raise missing_extra("daqp", "sim")
         return name
     return name if name.startswith("casadi:") else f"casadi:{name}"
-
-
-def _command_held() -> int:
-    """The compiled point-mass loop's code for a held command (its module is a layer
-    up, imported at the first use)."""
-    global _COMMAND_HELD
-    if _COMMAND_HELD is None:
-        from ..backends.point_mass_native import COMMAND_HELD
-
-        _COMMAND_HELD = COMMAND_HELD
-    return _COMMAND_HELD
-
-
-_COMMAND_HELD: int | None = None
 
 
 class MPCController(Controller):
@@ -368,7 +355,7 @@ class MPCController(Controller):
         lagged = self._lag_weight > 0.0
         if loop.configured_by is not self:
             s = loop.struct
-            s.command = _command_held()
+            s.command = COMMAND_HELD
             s.mpc_lag, s.mpc_lag_w = int(lagged), self._lag_weight
             loop.configured_by = self
         loop.held[: self.n_drones] = self._held

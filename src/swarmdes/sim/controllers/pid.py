@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from ...foundation.extras import missing_extra
 from .._ufuncs import clip
 from ..crazyflie import CrazyflieParams, FlightLimits, ParameterError, check_positive
-from .base import Controller, Output
+from .base import COMMAND_PID, Controller, Output
 from .catalogue import CONTROL_RATE
 from .state import Setpoints, SwarmState
 
@@ -141,7 +141,7 @@ class PIDController(Controller):
             return 0
         if loop.configured_by is not self:
             s = loop.struct
-            s.command, s.integrating = 0, int(self._integrating)
+            s.command, s.integrating = COMMAND_PID, int(self._integrating)
             s.ilim, s.izone = self._ilim, self.gains.integral_zone
             for name, values in (
                 ("kp", self._kp),

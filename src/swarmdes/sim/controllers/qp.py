@@ -26,7 +26,8 @@ The linear algebra is NumPy's (LAPACK) alone: the matrix exponential by scaling 
 squaring of its Taylor series (:func:`expm`), the Riccati equation from the stable
 eigenvectors of its symplectic matrix (:func:`solve_dare`). SciPy's ``expm`` and
 ``solve_discrete_are`` give the same to round-off (tests/sim/test_qp_daqp.py) but
-importing ``scipy.linalg`` costs about 0.25 s of CPU, half a kinematic mission run.
+importing ``scipy.linalg`` costs about 0.25 s of CPU, more than four kinematic mission
+runs (docs/simulation.md, "Where the time goes").
 """
 
 from __future__ import annotations

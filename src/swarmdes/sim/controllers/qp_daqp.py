@@ -3,16 +3,15 @@
 DAQP (Arnström, Bemporad and Axehill, "A dual active-set solver for embedded quadratic
 programming using recursive LDL' updates", IEEE TAC 67(8), 2022; the ``daqp`` package,
 MIT) is a dual active-set solver for small dense QPs. Called through its own Python
-module, not through CasADi's ``conic``: one instance costs about 10 us in the mission
-run of issue 15 (the update, the hot-started solve and the Python around them) against
-about 0.5 ms for a CasADi call (mostly CasADi's call machinery).
+module, not through CasADi's ``conic``, whose call machinery is most of a small
+solve's cost (``swarmdes bench sim --solver qpoases`` against the default).
 
 Each instance (drone, axis) of a group keeps its own :class:`daqp.Model`: ``setup``
 factors the shared Hessian H and constraint matrix A once per instance (the API has no
 way to share a factorisation between models), and every later solve only updates the
 gradient and the bounds, so the model starts from that instance's previous active set
-(DAQP's hot start: about 1.7 iterations a solve in that run, against about 20 from
-scratch on the same kind of instances). A solve that does not end optimal is retried
+(DAQP's hot start: tests/sim/test_daqp_native.py checks that it takes fewer
+iterations than a solve from scratch). A solve that does not end optimal is retried
 from the empty active set; a second failure gives NaN, on which the controller falls
 back to the clipped LQR.
 
