@@ -29,6 +29,7 @@ import tempfile
 import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 from .errors import SwarmdesError
 from .fileio import atomic_write_text
@@ -42,6 +43,7 @@ __all__ = [
     "build_shared_library",
     "native_enabled",
     "load_optional",
+    "array_address",
 ]
 
 #: Optimised, IEEE-exact (no fast-math, no fused multiply-add).
@@ -157,3 +159,15 @@ def load_optional(prefix: str, source: str) -> ctypes.CDLL | None:
             lib = None
     _LOADED[key] = lib
     return lib
+
+
+def array_address(a: Any, name: str = "array", dtype: str | None = None) -> int:
+    """The data address of the C-contiguous NumPy array ``a`` (of ``dtype``, e.g.
+    ``"float64"``, when given), for a compiled kernel to read or write in place; the
+    caller keeps ``a`` alive while the kernel holds the address. A copy would lose what
+    the kernel writes, so anything else is a TypeError naming ``name``."""
+    flags = getattr(a, "flags", None)
+    if flags is None or not flags.c_contiguous or (dtype is not None and a.dtype.name != dtype):
+        kind = f"C-contiguous {dtype} array" if dtype else "C-contiguous array"
+        raise TypeError(f"{name} must be a {kind} for a compiled kernel")
+    return int(a.ctypes.data)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import ctypes
 from typing import TYPE_CHECKING, Any
 
+from ..foundation.native_build import array_address as address
 from ..foundation.native_build import load_optional
 
 if TYPE_CHECKING:
@@ -121,13 +122,6 @@ class SafeCheckStruct(ctypes.Structure):
         ("hs_offset", ctypes.c_void_p),
         ("ur", ctypes.c_void_p),
     ]
-
-
-def address(a: NDArray[Any]) -> int:
-    """The data address of a C-contiguous array (the caller keeps the array alive)."""
-    if not a.flags.c_contiguous:
-        raise ValueError("a compiled kernel needs C-contiguous arrays")
-    return int(a.ctypes.data)
 
 
 class SafeCheck:

@@ -34,7 +34,7 @@ import importlib.util
 from typing import TYPE_CHECKING, Any
 
 from ...foundation.extras import missing_extra
-from ..avoidance_kernel import address
+from ...foundation.native_build import array_address as address
 from ..controllers.state import SwarmState
 from ..native_rigid import WORLD_GROUND, WORLD_NO_RENDERER, bind_pybullet, load_kernels
 from .base import BackendError

@@ -185,7 +185,12 @@ class KinematicBackend(Backend):
                     ("v_max", self._v_max[0]),
                 ):
                     loop.set_vector(name, values)
+                self._configure_plant(loop)
         return self._native if isinstance(self._native, PointMassLoop) else None
+
+    def _configure_plant(self, loop: PointMassLoop) -> None:
+        """The plant's constants in a new loop (the point mass has none beyond the
+        boxes)."""
 
     def _load_plant(self, loop: PointMassLoop) -> None:
         """The plant's part of the loop's state (the disturbance; the twin's lag)."""
@@ -277,11 +282,13 @@ class TwinBackend(KinematicBackend):
         self._realised = np.zeros((self.n_drones, 3))
         return super()._reset(positions, yaws)
 
-    def _load_plant(self, loop: PointMassLoop) -> None:
-        super()._load_plant(loop)
+    def _configure_plant(self, loop: PointMassLoop) -> None:
         s = loop.struct
         s.twin, s.lag_w = 1, self._lag_weight
         loop.set_vector("drag", self._drag[0])
+
+    def _load_plant(self, loop: PointMassLoop) -> None:
+        super()._load_plant(loop)
         loop.realised[...] = self._realised
 
     def _store_plant(self, loop: PointMassLoop) -> None:

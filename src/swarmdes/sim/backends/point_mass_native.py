@@ -22,8 +22,9 @@ from __future__ import annotations
 import ctypes
 from typing import TYPE_CHECKING, Any, ClassVar
 
+from ...foundation.native_build import array_address as address
 from ...foundation.native_build import load_optional
-from ..avoidance_kernel import SAFE_CHECK_C, SafeCheckStruct, address
+from ..avoidance_kernel import SAFE_CHECK_C, SafeCheckStruct
 from ..controllers.base import COMMAND_HELD, COMMAND_PID
 
 try:

@@ -271,7 +271,7 @@ class PyBulletBackend(Backend):
             or world is None
             or state is None
             or type(att) is not AttitudeController
-            or att._native is None  # the attitude law in NumPy: agrees only to rounding
+            or not att.compiled  # the attitude law in NumPy: agrees only to rounding
             or not (lead is None or (type(lead) is LeadFilter and lead.state.shape == (n, 3)))
         ):
             return super().advance(setpoints, steps)
@@ -280,7 +280,7 @@ class PyBulletBackend(Backend):
         if filt is not None and check is None:
             return super().advance(setpoints, steps)  # a filter the loop cannot run
         sp = as_setpoints(setpoints, n)
-        heading, _addr = att._heading_cached(ctrl.hold_yaws if sp.yaws is None else sp.yaws)
+        heading, _addr = att.heading_vectors(ctrl.hold_yaws if sp.yaws is None else sp.yaws)
         loop.bind_inner(lead, att.consts, heading, self._has_disturbance)
         done = 0
         while done < steps:

@@ -296,9 +296,16 @@ class AttitudeController:
         self._pool: SlotPool | None = None
 
     def _heading(self, yaws: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self._heading_cached(yaws)[0]
+        return self.heading_vectors(yaws)[0]
 
-    def _heading_cached(self, yaws: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`rpm` runs the compiled law (else NumPy, equal to rounding)."""
+        return self._native is not None
+
+    def heading_vectors(self, yaws: NDArray[np.float64]) -> tuple[NDArray[np.float64], int]:
+        """The unit heading vectors (N, 3) of ``yaws`` and their data address (a
+        compiled loop reads them in place)."""
         # Yaw is usually held constant: reuse the unit heading vectors while it is.
         cache = self._yaw_cache
         if cache is not None and (cache[0] is yaws or np.array_equal(cache[1], yaws)):
@@ -361,7 +368,7 @@ class AttitudeController:
         assert pool is not None
         acc_buf, rot_buf, om_buf = self._bufs
         acc_addr, rot_addr, om_addr = self._addrs
-        _heading, head_addr = self._heading_cached(yaws)
+        _heading, head_addr = self.heading_vectors(yaws)
         hint = self.plant_hint
         if hint is not None and hint[0] is states:
             rot_addr, om_addr = hint[1], hint[2]

@@ -22,6 +22,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ...foundation.extras import missing_extra
+from ...foundation.native_build import array_address
 
 try:
     import numpy as np
@@ -32,11 +33,9 @@ __all__ = ["fused_kernel", "plant_kernel", "address"]
 
 
 def address(arr: Any, name: str = "array") -> int:
-    """The data address of ``arr``, which must be a C-contiguous float64 array (a kernel
-    reads it in place; a copy would lose what it writes)."""
-    if not (isinstance(arr, np.ndarray) and arr.dtype == np.float64 and arr.flags.c_contiguous):
-        raise TypeError(f"{name} must be a C-contiguous float64 array")
-    return int(arr.ctypes.data)
+    """The data address of ``arr``, a C-contiguous float64 array (a kernel reads it in
+    place; a copy would lose what it writes)."""
+    return array_address(arr, name, "float64")
 
 
 def _in(arr: Any) -> Any:

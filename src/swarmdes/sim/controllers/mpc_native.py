@@ -41,7 +41,7 @@ import ctypes
 import weakref
 from typing import TYPE_CHECKING, Any
 
-from ...foundation.native_build import load_optional
+from ...foundation.native_build import array_address, load_optional
 from .daqp_native import DaqpApi, DaqpProblemStruct, DaqpSettingsStruct, generic_values
 from .mpc_native_c import GROUP_FIELDS, MAX_HORIZON, PERIOD_C, PERIOD_FIELDS, ctypes_fields
 
@@ -72,12 +72,6 @@ class _PeriodStruct(ctypes.Structure):
 def mpc_library() -> ctypes.CDLL | None:
     """The compiled period's library, or None (no gcc, ``SWARMDES_NATIVE=0``)."""
     return load_optional("swarmdes-mpc-period", PERIOD_C)
-
-
-def _address(a: NDArray[Any]) -> int:
-    if not a.flags.c_contiguous:
-        raise ValueError("a compiled kernel needs C-contiguous arrays")
-    return int(a.ctypes.data)
 
 
 def _release(fn: Any, struct: _PeriodStruct, keep: list[Any]) -> None:
@@ -126,7 +120,7 @@ class MpcKernel:
         s = _PeriodStruct()
         s.n_drones, s.horizon, s.n_groups, s.shortcut = n_drones, n, len(groups), int(shortcut)
         for name in ("pos", "sp", "vel", "vref", "a_hat", "plan"):
-            setattr(s, name, _address(getattr(self, name)))
+            setattr(s, name, array_address(getattr(self, name)))
         keep: list[Any] = []
         self._fails: list[NDArray[np.int32]] = []
         self._sols: list[NDArray[np.float64]] = []
@@ -191,7 +185,7 @@ class MpcKernel:
             "fail": np.zeros(m, dtype=np.int32),
         }
         for name, a in arrays.items():
-            setattr(gs, name, _address(a))
+            setattr(gs, name, array_address(a))
         gs.m, gs.nx, gs.plain, gs.lagged = m, nx, int(qp.plain), int(qp.lagged)
         self._fails.append(arrays["fail"])
         self._sols.append(arrays["sol"])
@@ -207,7 +201,7 @@ class MpcKernel:
                 p.f = gs.rows_g + j * stride_g
                 p.bupper = gs.rows_upper + j * stride_b
                 p.blower = gs.rows_lower + j * stride_b
-                p.sense = _address(sense) + j * 2 * n * ctypes.sizeof(ctypes.c_int)
+                p.sense = array_address(sense) + j * 2 * n * ctypes.sizeof(ctypes.c_int)
             works = (ctypes.c_void_p * m)()
             gs.problems = ctypes.addressof(problems)
             gs.works = ctypes.addressof(works)
@@ -288,8 +282,8 @@ def _choose_fused(lib: ctypes.CDLL, groups: list[InstanceGroup]) -> bool:
         for a, b, want in cases:
             out = np.empty_like(want)
             b = np.ascontiguousarray(b)
-            fn(int(fused), _address(a), a.shape[0], a.shape[1], _address(b), b.shape[1],
-               _address(out))  # fmt: skip
+            fn(int(fused), array_address(a), a.shape[0], a.shape[1], array_address(b), b.shape[1],
+               array_address(out))  # fmt: skip
             same = same and bool(np.array_equal(out, want))
         if same:
             return fused
