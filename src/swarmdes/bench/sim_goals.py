@@ -16,12 +16,14 @@ import json
 import statistics
 import subprocess
 import sys
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ..sim.controllers.catalogue import CONTROL_RATE
 
-__all__ = ["MISSION_ARGS", "GOALS", "run_mission_goals", "format_goals"]
+__all__ = ["MISSION_ARGS", "GOALS", "STARTUP_RUN_S", "run_mission_goals", "format_goals"]
 
 #: The mission command's arguments (after ``swarmdes simulate``).
 MISSION_ARGS: tuple[str, ...] = (
@@ -37,15 +39,37 @@ GOALS: dict[tuple[str, str], tuple[str, float]] = {
 }
 
 
-def _one(backend: str, controller: str) -> dict[str, Any]:
-    cmd = [sys.executable, "-m", "swarmdes.cli", "simulate", *MISSION_ARGS]
-    cmd += ["--backend", backend, "--controller", controller]
-    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
-        raise RuntimeError(f"swarmdes simulate --backend {backend} failed: {last}")
-    out = json.loads(proc.stdout)
-    return {"sim_s": float(out["sim_seconds"]), "cpu_s": float(out["cpu_seconds"])}
+def _one(backend: str, controller: str, max_time: float | None = None) -> dict[str, Any]:
+    """One fresh ``swarmdes simulate`` process; its figures (the saved run gives the
+    controller's and the filter's shares)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        saved = Path(tmp) / "run.json"
+        cmd = [sys.executable, "-m", "swarmdes.cli", "simulate", *MISSION_ARGS]
+        cmd += ["--backend", backend, "--controller", controller, "--out", str(saved)]
+        if max_time is not None:
+            cmd += ["--max-time", repr(max_time)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        # (exit 1: the run ended before the drone was back, as a start-up run does)
+        if proc.returncode not in (0, 1) or not saved.exists():
+            last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+            raise RuntimeError(f"swarmdes simulate --backend {backend} failed: {last}")
+        out = json.loads(proc.stdout)
+        stats = json.loads(saved.read_text(encoding="utf-8")).get("backend_stats", {})
+    avoidance = stats.get("avoidance", {})
+    return {
+        "sim_s": float(out["sim_seconds"]),
+        "cpu_s": float(out["cpu_seconds"]),
+        "controller_s": float(stats.get("controller", {}).get("cpu_time_total", 0.0)),
+        "filter_qps": int(avoidance.get("solves", 0)),
+        "filter_s": 1e-3
+        * float(avoidance.get("mean_solve_ms", 0.0))
+        * int(avoidance.get("solves", 0)),
+    }
+
+
+#: The simulated seconds of the start-up run: construction, the fault at t = 0 (the
+#: lost drone's recovery) and a handful of steps.
+STARTUP_RUN_S = 0.03
 
 
 def run_mission_goals(
@@ -55,10 +79,14 @@ def run_mission_goals(
 ) -> list[dict[str, Any]]:
     """Run each combination ``repeat`` times in fresh processes; return one row each:
     backend, controller, sim_s, cpu_s (best), cpu_s_median, us_per_step, rtf,
-    floor_ratio (None without ``floor_us``), goal and met."""
+    floor_ratio (None without ``floor_us``), goal and met; and where the time goes:
+    startup_s (the best of ``repeat`` runs of :data:`STARTUP_RUN_S` simulated seconds),
+    controller_s (the controller's own ``cpu_time_total``; the MPC's solves), filter_qps
+    and filter_s (the avoidance filter's QPs and their solve time) of the best run."""
     rows = []
     for backend, controller in combos:
         runs = [_one(backend, controller) for _ in range(repeat)]
+        startup = min(_one(backend, controller, STARTUP_RUN_S)["cpu_s"] for _ in range(repeat))
         best = min(runs, key=lambda r: r["cpu_s"])
         steps = best["sim_s"] * CONTROL_RATE
         us = 1e6 * best["cpu_s"] / steps
@@ -83,6 +111,10 @@ def run_mission_goals(
                 "floor_ratio": ratio,
                 "goal": goal,
                 "met": met,
+                "startup_s": startup,
+                "controller_s": best["controller_s"],
+                "filter_qps": best["filter_qps"],
+                "filter_s": best["filter_s"],
             }
         )
     return rows
@@ -95,14 +127,16 @@ def format_goals(rows: Sequence[dict[str, Any]], floor_us: float | None) -> str:
         f"whole mission runs, fresh process each: swarmdes simulate {' '.join(MISSION_ARGS)}",
         f"(bare-physics floor of this run: {floor})",
         f"{'backend':<10} {'controller':<10} {'sim s':>6} {'cpu s':>7} {'median':>7} "
-        f"{'us/step':>8} {'RTF':>8} {'x floor':>8}  goal",
+        f"{'us/step':>8} {'RTF':>8} {'x floor':>8} {'start-up':>8} {'control':>7} "
+        f"{'filter QPs':>12}  goal",
     ]
     for r in rows:
         ratio = f"{r['floor_ratio']:>7.1f}x" if r["floor_ratio"] is not None else f"{'-':>8}"
         verdict = {True: "met", False: "NOT met", None: "no floor"}[r["met"]]
         lines.append(
             f"{r['backend']:<10} {r['controller']:<10} {r['sim_s']:>6.1f} {r['cpu_s']:>7.3f} "
-            f"{r['cpu_s_median']:>7.3f} {r['us_per_step']:>8.1f} {r['rtf']:>7.1f}x {ratio}  "
-            f"{r['goal']}: {verdict}"
+            f"{r['cpu_s_median']:>7.3f} {r['us_per_step']:>8.1f} {r['rtf']:>7.1f}x {ratio} "
+            f"{1e3 * r['startup_s']:>6.1f}ms {1e3 * r['controller_s']:>5.1f}ms "
+            f"{r['filter_qps']:>4} {1e3 * r['filter_s']:>5.1f}ms  {r['goal']}: {verdict}"
         )
     return "\n".join(lines)
