@@ -61,6 +61,7 @@ from typing import TYPE_CHECKING, Any, Literal
 
 from ..foundation.errors import ModelError
 from ..foundation.extras import missing_extra, require
+from .filter_qp import FilterQP
 
 try:
     import numpy as np
@@ -186,88 +187,6 @@ class FilterResult:
     solve_s: float
 
 
-#: DAQP's flags for a constraint of its initial active set, at its lower bound
-#: (``DAQP_ACTIVE | DAQP_LOWER`` in DAQP's ``constants.h``).
-_DAQP_ACTIVE_AT_LOWER = 3
-
-
-class _DaqpQP:
-    """The filter's QP in DAQP's dense form, in arrays reused from one solve to the next.
-
-    The variables are ``x = (u (3N), s (P))``; DAQP minimizes ``½ xᵀHx + fᵀx`` with the
-    simple bounds first (the command box, ``s >= 0``), then the rows of ``A`` (``P`` pair
-    rows, then one row per half-space), every row bounded below only. ``H = 2 I``: DAQP
-    sees that it is diagonal and skips its Cholesky factorization. Only what changes is
-    written per solve: the pair gradients, ``-2 u_nom``, the box and the row bounds; the
-    half-space rows only when the half-spaces change.
-    """
-
-    def __init__(self, n_drones: int, i_idx: NDArray[np.intp], j_idx: NDArray[np.intp]) -> None:
-        nu, m = 3 * n_drones, len(i_idx)
-        self.nu, self.m, self.nx = nu, m, nu + m
-        self.hess = 2.0 * np.eye(self.nx)
-        self.cost = np.zeros(self.nx)
-        xyz = np.arange(3)
-        row0 = np.arange(m)[:, None] * self.nx
-        self._at_i = (row0 + 3 * i_idx[:, None] + xyz).ravel()
-        self._at_j = (row0 + 3 * j_idx[:, None] + xyz).ravel()
-        self._capacity = -1
-        self._hs_filled: object = None
-        self._grow(0)
-
-    def _grow(self, k: int) -> None:
-        """Buffers for ``k`` half-space rows (the old ones when they are large enough)."""
-        if k <= self._capacity:
-            return
-        cap = max(k, 2 * self._capacity, 8)
-        nu, m, nx = self.nu, self.m, self.nx
-        self.a = np.zeros((m + cap, nx))
-        self.a[np.arange(m), nu + np.arange(m)] = 1.0  # + s_ij in pair row ij
-        self.lower = np.zeros(nx + m + cap)  # s >= 0 stays in place
-        self.upper = np.full(nx + m + cap, np.inf)  # every row is bounded below only
-        # The slacks start on their bound: DAQP's active set then begins where the
-        # optimum almost always is (every slack 0) instead of adding the P bounds one
-        # iteration at a time (tens of iterations instead of a handful); only the path
-        # of the dual active-set method changes, not the optimum.
-        self.sense = np.zeros(nx + m + cap, dtype=np.intc)
-        self.sense[nu:nx] = _DAQP_ACTIVE_AT_LOWER
-        self._capacity = cap
-        self._hs_filled = None
-
-    def load(
-        self,
-        u_nom: NDArray[np.float64],
-        lo: NDArray[np.float64],
-        hi: NDArray[np.float64],
-        grad: NDArray[np.float64],
-        lb: NDArray[np.float64],
-        hs: tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]],
-        hs_bound: NDArray[np.float64],
-        slack_weight: float,
-    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.intc]]:
-        """Write one QP; returns the ``(A, upper, lower, sense)`` views to solve with."""
-        drones, normals, _offsets = hs
-        k = len(drones)
-        self._grow(k)
-        nu, m, nx = self.nu, self.m, self.nx
-        a = self.a
-        np.put(a, self._at_i, grad)
-        np.put(a, self._at_j, -grad)
-        if self._hs_filled is not hs:  # the rows depend on the half-spaces only
-            a[m : m + k, :nu] = 0.0
-            row0 = (m + np.arange(k))[:, None] * nx
-            np.put(a, (row0 + 3 * drones[:, None] + np.arange(3)).ravel(), -normals)
-            self._hs_filled = hs
-        self.cost[:nu] = -2.0 * u_nom.ravel()
-        self.cost[nu:] = slack_weight
-        self.lower[:nu] = lo.ravel()
-        self.upper[:nu] = hi.ravel()
-        self.lower[nx : nx + m] = lb
-        self.lower[nx + m : nx + m + k] = hs_bound
-        end = nx + m + k
-        return a[: m + k], self.upper[:end], self.lower[:end], self.sense[:end]
-
-
 @dataclass(eq=False)
 class SafetyFilter:
     """The CBF safety filter for ``n_drones`` drones (see the module docstring).
@@ -344,7 +263,7 @@ class SafetyFilter:
             # settings given
             if importlib.util.find_spec("daqp") is None:
                 raise missing_extra("daqp", "sim")
-            self._qp = _DaqpQP(n, i_idx, j_idx)
+            self._qp = FilterQP(n, i_idx, j_idx)
             if self.solver_options:
                 self._check_daqp_options()
             return
